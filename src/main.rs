@@ -273,7 +273,7 @@ fn run(
             b.inc(1);
         }
         if !rec.ok() {
-            failure = Some(epcontact::stepping::StepFailure(rec));
+            failure = Some(epcontact::stepping::StepFailure(Box::new(rec)));
             break;
         }
         if let Some(s) = series.as_mut() {

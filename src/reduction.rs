@@ -10,7 +10,7 @@
 //! w = (r - M shift) + M z.
 
 use crate::assembly::{dot_free, Conditions, Stiffness};
-use crate::lcp::{solve_lemke_warm, Lcp, LcpSolution, LcpStatus, LemkeSettings};
+use crate::lcp::{restart_on_ray, solve_lemke_warm, Lcp, LcpSolution, LcpStatus, LemkeSettings};
 use faer::Mat;
 
 /// The outcome of one reduced solve on a subset of the conditions.
@@ -22,26 +22,40 @@ pub struct ReducedSolution {
     pub du: Vec<f64>,
     /// The LCP outcome.
     pub lcp: LcpSolution,
+    /// Covering-vector restarts tried after a ray ([`restart_on_ray`]).
+    pub restarts: usize,
     /// The LCP that was solved (for export and independent checks).
     pub problem: Lcp,
     /// |K du - Phi dl - q| / |q| (infinity norms).
     pub equilibrium: f64,
 }
 
+/// How the LCP of a reduced solve is solved.
+#[derive(Debug, Clone, Copy)]
+pub struct LcpStrategy<'a> {
+    /// Lemke's settings.
+    pub lemke: &'a LemkeSettings,
+    /// Primal-dual active-set iterations that refine the guess first (0: off).
+    pub predictor_iterations: usize,
+    /// Covering-vector restarts after a ray of a non-symmetric M ([`restart_on_ray`]).
+    pub restarts: usize,
+}
+
 /// Forms M and r for the conditions `incl` (eq. 57-60), solves the LCP with Lemke (eq. 61-62),
 /// warm-started from the guessed active set `guess` (one flag per included condition; all
-/// `false` is the cold start) or, with `predictor_iterations > 0`, from the active set that a
+/// `false` is the cold start) or, with `strategy.predictor_iterations > 0`, from the active set that a
 /// primal-dual active-set iteration predicts from that guess (the answer is always Lemke's),
-/// and recovers du = K^-1 (q + Phi dl).
+/// restarts with other covering vectors after a ray of a non-symmetric M (at most
+/// `strategy.restarts`, [`restart_on_ray`]), and recovers du = K^-1 (q + Phi dl).
 pub fn solve_increment(
     stiff: &Stiffness,
     q: &[f64],
     cs: &Conditions,
     incl: &[usize],
     guess: &[bool],
-    settings: &LemkeSettings,
-    predictor_iterations: usize,
+    strategy: LcpStrategy,
 ) -> ReducedSolution {
+    let settings = strategy.lemke;
     let map = &stiff.map;
     let n = map.nfree;
     let k = incl.len();
@@ -76,11 +90,13 @@ pub fn solve_increment(
         .map(|i| r[i] - (0..k).map(|j| m[(i, j)] * shift[j]).sum::<f64>())
         .collect();
     let lcp = Lcp { m, q: qz };
-    let sol = if predictor_iterations > 0 && k > 0 {
-        crate::lcp::pdas::solve_pdas_lemke(&lcp, settings, Some(guess), predictor_iterations).0
+    let first = if strategy.predictor_iterations > 0 && k > 0 {
+        let iterations = strategy.predictor_iterations;
+        crate::lcp::pdas::solve_pdas_lemke(&lcp, settings, Some(guess), iterations).0
     } else {
         solve_lemke_warm(&lcp, settings, guess)
     };
+    let (sol, restarts_used) = restart_on_ray(&lcp, settings, first, strategy.restarts);
     let dl: Vec<f64> = if sol.status == LcpStatus::Solved {
         sol.z.iter().zip(&shift).map(|(z, s)| z - s).collect()
     } else {
@@ -99,6 +115,7 @@ pub fn solve_increment(
         dl,
         du,
         lcp: sol,
+        restarts: restarts_used,
         problem: lcp,
         equilibrium,
     }

@@ -6,7 +6,7 @@
 use crate::assembly::{dot_free, Conditions, DofMap, Stiffness, StiffnessError};
 use crate::lcp::{LcpStatus, LemkeSettings};
 use crate::model::Model;
-use crate::reduction::solve_increment;
+use crate::reduction::{solve_increment, LcpStrategy};
 use nalgebra::DVector;
 use serde::Serialize;
 
@@ -31,6 +31,13 @@ pub struct SolverSettings {
     pub screen_per_block: usize,
     /// Maximum number of screen-solve-check passes per increment.
     pub max_passes: usize,
+    /// Lemke restarts with other covering vectors after a ray of a non-symmetric M (non-associated
+    /// flow, friction), where the ray of d = 1 proves nothing ([`crate::lcp::restart_on_ray`]).
+    /// Each restart is a cold solve. Measured on the psi = 0, phi = 30 footing (validation
+    /// mesh): the second restart solved an increment whose d = 1 start had ended on a ray; at
+    /// the later increments where three restarts failed, five other d (diag M, four random)
+    /// failed too.
+    pub covering_restarts: usize,
     /// Relative tolerance of the feasibility check of the conditions (v >= -tol * scale).
     pub feasibility_tolerance: f64,
     /// Largest equilibrium residual |K du - Phi dl - q| / |q| of a certified increment: far
@@ -48,6 +55,7 @@ impl Default for SolverSettings {
             predictor_iterations: 0,
             screen_per_block: 1,
             max_passes: 50,
+            covering_restarts: 3,
             feasibility_tolerance: 1e-9,
             equilibrium_tolerance: 1e-6,
         }
@@ -75,6 +83,8 @@ pub struct StepRecord {
     pub active: usize,
     /// Screen-solve-check passes.
     pub passes: usize,
+    /// Covering-vector restarts tried after rays (summed over the passes).
+    pub restarts: usize,
     /// |K du - Phi dl - q| / |q|.
     pub equilibrium: f64,
     /// max |min(z, w)| of the LCP, relative (lcp certificate).
@@ -86,6 +96,9 @@ pub struct StepRecord {
     /// For an increment without a solution: the points whose conditions are basic (z > 0) in
     /// Lemke's last basis, e.g. the points on the ray (at most 12 listed).
     pub involved: Vec<String>,
+    /// For an increment without a solution: the spectrum of the symmetric part of its last LCP's
+    /// M; a negative eigenvalue means the ray is no proof that the increment has no solution.
+    pub spectrum: Option<crate::lcp::SymmetricSpectrum>,
 }
 
 impl StepRecord {
@@ -93,12 +106,40 @@ impl StepRecord {
     pub fn ok(&self) -> bool {
         self.status == LcpStatus::Solved && self.certified
     }
+
+    /// What a ray means for this increment, from [`StepRecord::spectrum`] (empty for any other
+    /// status).
+    pub fn ray_meaning(&self) -> String {
+        if self.status != LcpStatus::RayTermination {
+            return String::new();
+        }
+        match self.spectrum {
+            Some(s) if s.negative > 0 => format!(
+                "M is not positive semidefinite ({} negative eigenvalues of its symmetric part, \
+                 the smallest {:.3e} against the largest {:.3e}), so the ray does not prove that \
+                 no solution exists",
+                s.negative, s.min, s.max
+            ),
+            Some(_) => format!(
+                "M is positive semidefinite, so the ray proves that this LCP (its {} conditions) \
+                 has no solution",
+                self.in_lcp
+            ),
+            None => format!(
+                "M's definiteness was not checked (more than {SPECTRUM_MAX_CONDITIONS} conditions)"
+            ),
+        }
+    }
 }
+
+/// Largest LCP whose symmetric-part spectrum a failed step computes (a dense eigensolve,
+/// O(m^3): about a second at this size).
+pub const SPECTRUM_MAX_CONDITIONS: usize = 2000;
 
 /// A run that stopped: the failed step's record.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; points involved: {}", .0.step, .0.load_factor, .0.status, .0.pivots, .0.in_lcp, .0.involved.join("; "))]
-pub struct StepFailure(pub StepRecord);
+#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; points involved: {}; {}", .0.step, .0.load_factor, .0.status, .0.pivots, .0.in_lcp, .0.involved.join("; "), .0.ray_meaning())]
+pub struct StepFailure(pub Box<StepRecord>);
 
 /// An analysis in progress: the model with its state, the factored K and the history.
 pub struct Analysis {
@@ -159,7 +200,7 @@ impl Analysis {
         for &f in factors {
             let rec = self.step(f, settings);
             if !rec.ok() {
-                return Err(StepFailure(rec));
+                return Err(StepFailure(Box::new(rec)));
             }
         }
         Ok(())
@@ -223,6 +264,7 @@ impl Analysis {
             add_most_violated(&cs, &margin, settings.screen_per_block, 0.0, &mut included);
         }
         let mut pivots = 0;
+        let mut restarts = 0;
         let mut passes = 0;
         loop {
             passes += 1;
@@ -239,15 +281,19 @@ impl Analysis {
                 &cs,
                 &incl,
                 &guess,
-                &settings.lemke,
-                if settings.warm_start {
-                    settings.predictor_iterations
-                } else {
-                    0
+                LcpStrategy {
+                    lemke: &settings.lemke,
+                    predictor_iterations: if settings.warm_start {
+                        settings.predictor_iterations
+                    } else {
+                        0
+                    },
+                    restarts: settings.covering_restarts,
                 },
             );
             each_lcp(passes, &sol.problem, &sol.lcp);
             pivots += sol.lcp.pivots;
+            restarts += sol.restarts;
             let mut record = StepRecord {
                 step: self.history.len() + 1,
                 load_factor: to,
@@ -258,11 +304,13 @@ impl Analysis {
                 screened_out: cs.len() - incl.len(),
                 active: sol.lcp.z.iter().filter(|&&z| z > 0.0).count(),
                 passes,
+                restarts,
                 equilibrium: sol.equilibrium,
                 complementarity: sol.lcp.certificate.complementarity,
                 feasibility: 0.0,
                 certified: false,
                 involved: Vec::new(),
+                spectrum: None,
             };
             if sol.lcp.status != LcpStatus::Solved {
                 let mut owners: Vec<usize> = incl
@@ -273,6 +321,9 @@ impl Analysis {
                     .collect();
                 owners.dedup();
                 record.involved = owners.iter().take(12).map(|&o| self.describe(o)).collect();
+                if incl.len() <= SPECTRUM_MAX_CONDITIONS {
+                    record.spectrum = crate::lcp::SymmetricSpectrum::of(&sol.problem.m);
+                }
                 self.history.push(record.clone());
                 return record;
             }

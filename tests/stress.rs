@@ -163,6 +163,60 @@ fn nonassociated_footing_stops_cleanly_on_a_ray() {
 }
 
 #[test]
+fn high_friction_model_runs_complete_or_stop_cleanly_with_their_history() {
+    let cs = ray::friction_cases(true).unwrap();
+    for c in &cs {
+        assert!(ray::friction_holds(c), "{c:?}");
+        if let Some(f) = &c.failed {
+            assert_ne!(f.status, LcpStatus::Solved, "{f:?}");
+            assert!(!f.involved.is_empty(), "the record names the points: {f:?}");
+            assert_eq!(c.history.last().map(|h| h.step), Some(f.step));
+        }
+    }
+    // Frictionless, the lift-off solves; with mu = 1e3 it must not return a state silently.
+    assert!(cs.iter().any(|c| c.mu == 0.0 && c.failed.is_none()));
+}
+
+#[test]
+fn footing_limit_load_agrees_across_increment_counts() {
+    let d = loadstep::footing_settlement().unwrap();
+    let runs: Vec<_> = [1, 5, 20]
+        .iter()
+        .map(|&n| loadstep::footing_steps(n, d).unwrap())
+        .collect();
+    let q_u = loadstep::limit_estimate(&runs);
+    assert!(q_u.is_finite());
+    let finest = &runs[2];
+    for r in &runs {
+        assert!(
+            loadstep::footing_agrees(r, finest, q_u),
+            "{r:?} vs {finest:?}, q_u {q_u}"
+        );
+    }
+    // Path dependent at a finite settlement: one increment (holonomic) is below the finest.
+    assert!(runs[0].q < finest.q);
+}
+
+#[test]
+fn hertz_penalty_is_honest_and_converges_to_exact_contact() {
+    let (scene, path) = penalty::hertz_scene(true).unwrap();
+    let exact = penalty::hertz_exact(&scene, &path).unwrap();
+    let mut steps = Vec::new();
+    for &r in &penalty::ratios(true) {
+        steps.extend(penalty::hertz_run(&scene, &path, r).unwrap());
+    }
+    for s in &steps {
+        assert!(s.record.ok(), "{s:?}");
+        assert!(penalty::hertz_honest(s), "{s:?}");
+    }
+    for &(p, b, last) in &exact.loads {
+        let at: Vec<_> = steps.iter().filter(|s| s.load == p).collect();
+        let (conv, order) = penalty::hertz_converges(&at, (b, last), exact.h);
+        assert!(conv, "P = {p}: order {order}, {at:?} vs b {b}, last {last}");
+    }
+}
+
+#[test]
 fn random_models_certify_or_say_why() {
     let (all, bad) = random::run_cases(1, 15);
     assert!(bad.is_empty(), "{bad:?}");

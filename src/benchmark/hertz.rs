@@ -56,28 +56,28 @@ pub fn hertz_half_width(p: f64, r: f64, e: f64, nu: f64) -> f64 {
 
 /// One contact node of a solution: horizontal position, tributary length and compressive force.
 #[derive(Debug, Clone, Copy)]
-struct Node {
-    x: f64,
-    length: f64,
-    force: f64,
+pub(crate) struct Node {
+    pub(crate) x: f64,
+    pub(crate) length: f64,
+    pub(crate) force: f64,
 }
 
 /// What the recovery gives for one solution.
 #[derive(Debug, Clone, Copy)]
-struct Recovered {
+pub(crate) struct Recovered {
     /// Second-moment half-width estimate (m).
-    b: f64,
+    pub(crate) b: f64,
     /// Peak pressure F_0 / L_0 (Pa).
-    p0: f64,
+    pub(crate) p0: f64,
     /// 2 sum F_i (N/m), the full-model contact force.
-    total: f64,
+    pub(crate) total: f64,
     /// Position of the outermost node with a compressive force (m).
-    last: f64,
+    pub(crate) last: f64,
     /// 2 sum F_i before the equilibrium correction (N/m).
     uncorrected: f64,
 }
 
-fn recover(nodes: &[Node]) -> Recovered {
+pub(crate) fn recover(nodes: &[Node]) -> Recovered {
     let f: f64 = nodes.iter().map(|n| n.force).sum();
     let m2: f64 = nodes.iter().map(|n| n.force * n.x * n.x).sum();
     let fmax = nodes.iter().map(|n| n.force).fold(0.0, f64::max);
@@ -105,7 +105,7 @@ fn recover(nodes: &[Node]) -> Recovered {
 }
 
 /// Contact nodes of a penalty model (compressive force = -P_n, L = D_nn / E_n).
-fn penalty_nodes(an: &Analysis, en: f64) -> Vec<Node> {
+pub(crate) fn penalty_nodes(an: &Analysis, en: f64) -> Vec<Node> {
     let mut v: Vec<Node> = an
         .model
         .points
@@ -166,7 +166,7 @@ fn correct(an: &mut Analysis, f: f64, settings: &SolverSettings) {
 }
 
 /// Spacing of the contact nodes at the contact point (m).
-fn contact_spacing(nodes: &[Node]) -> f64 {
+pub(crate) fn contact_spacing(nodes: &[Node]) -> f64 {
     nodes
         .windows(2)
         .map(|w| (w[1].x - w[0].x).abs())
@@ -216,7 +216,10 @@ fn penalty_run(
 /// run checks afterwards that this reaction is compressive (lambda >= 0): then the state satisfies
 /// every Signorini condition, and it is the unique solution. Returns, per factor, the contact
 /// nodes (the axis node first) and the axis node's reaction.
-fn exact_run(scene: &Scene, path: &Path) -> Result<Vec<(Vec<Node>, f64)>, BenchmarkError> {
+pub(crate) fn exact_run(
+    scene: &Scene,
+    path: &Path,
+) -> Result<Vec<(Vec<Node>, f64)>, BenchmarkError> {
     let mut sc = scene.clone();
     for c in &mut sc.contact {
         c.exact = true;

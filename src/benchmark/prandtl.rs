@@ -4,8 +4,8 @@
 //! tan^2(45 + phi/2), N_c(0) = 2 + pi. The strip is smooth: the footing nodes get a prescribed
 //! vertical displacement and a free horizontal one; the load is the sum of their reactions.
 //!
-//! q_u is read on the plateau of the P-delta curve: the load still creeps up slowly there, so the
-//! last three increments are fitted with q = q_u - A / delta (extrapolation in settlement).
+//! q_u is read on the plateau of the P-delta curve (its last point, far past collapse); the rise
+//! over the last increment is reported with it.
 
 use super::{params, BenchmarkError, FigureOut, Outcome, Plot, Table};
 use crate::material::Polygon;
@@ -43,7 +43,7 @@ pub fn prandtl_nc(phi_deg: f64) -> f64 {
 pub struct FootingRun {
     /// (settlement / b, q / c) after each solved increment.
     pub curve: Vec<(f64, f64)>,
-    /// Plateau value q_u / c extrapolated in settlement.
+    /// Plateau value q_u / c (see [`plateau`]).
     pub capacity: f64,
     /// Settlement at first yield (m), from the elastic solution.
     pub first_yield: f64,
@@ -55,6 +55,9 @@ pub struct FootingRun {
     pub mesh: Mesh,
     /// Accumulated multipliers per element.
     pub plastic: Vec<f64>,
+    /// Integration points with a yield law: the paper's L of its pivot bound L + l + 2 (sec.
+    /// 4.2; no contact elements here, l = 0).
+    pub yield_points: usize,
 }
 
 fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<Pattern>) -> Scene {
@@ -74,6 +77,12 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
     }
     s
 }
+
+/// Cell scale of the non-associated (psi = 0) runs and their associated twins: Lemke needs tens of
+/// thousands of pivots per increment there on the validation mesh (M is not positive
+/// semidefinite; measured: 30,477 pivots and 165 s for one increment at phi = 30), so they run
+/// on the mesh with every cell count halved.
+pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 
 /// Runs one footing variant.
 pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, BenchmarkError> {
@@ -100,8 +109,12 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
         let rec = an.step(f, &settings);
         if !rec.ok() {
             failure = Some(format!(
-                "increment {} (settlement {:.4} b) ended as {:?} with {} conditions in the LCP",
-                rec.step, f, rec.status, rec.in_lcp
+                "increment {} (settlement {:.4} b) ended as {:?} with {} conditions in the LCP; {}",
+                rec.step,
+                f,
+                rec.status,
+                rec.in_lcp,
+                rec.ray_meaning()
             ));
             break;
         }
@@ -128,7 +141,7 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
     }
     // A run that stopped before the plateau has no capacity.
     let capacity = if failure.is_none() {
-        extrapolate(&curve)
+        plateau(&curve)
     } else {
         f64::NAN
     };
@@ -138,6 +151,7 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
             plastic[element] += l.accumulated.sum();
         }
     }
+    let yield_points = an.model.points.iter().filter(|p| p.law.is_some()).count();
     Ok(FootingRun {
         curve,
         capacity,
@@ -146,6 +160,7 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
         failure,
         mesh,
         plastic,
+        yield_points,
     })
 }
 
@@ -171,20 +186,25 @@ pub fn prescribe_footing(
     footing
 }
 
-/// q_u from the last three points: least squares of q = q_u - A / delta.
-pub fn extrapolate(curve: &[(f64, f64)]) -> f64 {
-    let n = curve.len();
-    if n < 3 {
-        return curve.last().map_or(f64::NAN, |p| p.1);
+/// q_u: the plateau of the discrete P-delta curve, read as its last solved point.
+///
+/// With perfect plasticity and a polygonal yield surface every increment is linear between
+/// active-set changes, so the discrete curve is piecewise linear and reaches the mesh's own limit
+/// load at a finite settlement; past it only the slow creep of contained flow remains, which
+/// [`plateau_rise`] measures. (A fit q = q_u - A / delta over the last three increments, used
+/// before, overshot: on the validation mesh it added +1.4 % to a curve that rose 0.13 % over its
+/// last increment.)
+pub fn plateau(curve: &[(f64, f64)]) -> f64 {
+    curve.last().map_or(f64::NAN, |p| p.1)
+}
+
+/// Relative rise of the load over the last increment, (q_n - q_(n-1)) / q_n: how far the run
+/// is from a flat plateau (NaN for fewer than two points).
+pub fn plateau_rise(curve: &[(f64, f64)]) -> f64 {
+    match curve {
+        [.., (_, a), (_, b)] => (b - a) / b,
+        _ => f64::NAN,
     }
-    let pts = &curve[n - 3..];
-    let xs: Vec<f64> = pts.iter().map(|p| 1.0 / p.0).collect();
-    let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
-    let (mx, my) = (xs.iter().sum::<f64>() / 3.0, ys.iter().sum::<f64>() / 3.0);
-    let sxy: f64 = xs.iter().zip(&ys).map(|(x, y)| (x - mx) * (y - my)).sum();
-    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
-    let slope = sxy / sxx;
-    my - slope * mx
 }
 
 fn mesh_plot(run: &FootingRun, title: &str) -> MeshPlot {
@@ -211,7 +231,14 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let mut out = Outcome::default();
     let mut curves = Table::new(
         "p_delta",
-        &["phi_deg", "polygon", "psi", "settlement_over_b", "q_over_c"],
+        &[
+            "phi_deg",
+            "polygon",
+            "psi",
+            "settlement_over_b",
+            "q_over_c",
+            "cell_scale",
+        ],
     );
     let mut summary = Table::new(
         "bearing_capacity",
@@ -234,38 +261,57 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     };
     let mut tasks = Vec::new();
     for &phi in &prm.friction_angles {
-        tasks.push((phi, Polygon::Inscribed, 1.0));
-        tasks.push((phi, Polygon::Circumscribed, 1.0));
+        tasks.push((phi, Polygon::Inscribed, 1.0, 1.0));
+        tasks.push((phi, Polygon::Circumscribed, 1.0, 1.0));
         if phi > 0.0 {
-            tasks.push((phi, Polygon::Inscribed, 0.0));
+            tasks.push((phi, Polygon::Inscribed, 0.0, NONASSOCIATED_CELL_SCALE));
+            tasks.push((phi, Polygon::Inscribed, 1.0, NONASSOCIATED_CELL_SCALE));
         }
     }
     let runs: Vec<Result<FootingRun, BenchmarkError>> = {
         use rayon::prelude::*;
         tasks
             .par_iter()
-            .map(|&(phi, pol, psi)| footing(&variant(scene, phi, pol, psi, None), path, b))
+            .map(|&(phi, pol, psi, cells)| {
+                let v = variant(scene, phi, pol, psi, None);
+                let v = if cells == 1.0 {
+                    v
+                } else {
+                    super::refined(&v, cells)
+                };
+                footing(&v, path, b)
+            })
             .collect()
     };
     let mut main_history = Vec::new();
+    let mut pivot_bound = Vec::new();
     let mut t6_tresca: Option<FootingRun> = None;
     let mut runs_iter = runs.into_iter();
     for &phi in &prm.friction_angles {
         let nc = prandtl_nc(phi);
         let ins = runs_iter.next().expect("task order")?;
         let cir = runs_iter.next().expect("task order")?;
+        // psi = 0 and its associated twin, both on the coarse mesh.
         let non = if phi > 0.0 {
-            Some(runs_iter.next().expect("task order")?)
+            let psi0 = runs_iter.next().expect("task order")?;
+            let twin = runs_iter.next().expect("task order")?;
+            Some((psi0, twin))
         } else {
             None
         };
-        for (r, pol, psi) in [(&ins, 0.0, 1.0), (&cir, 1.0, 1.0)]
+        let cs = NONASSOCIATED_CELL_SCALE;
+        for (r, pol, psi, cells) in [(&ins, 0.0, 1.0, 1.0), (&cir, 1.0, 1.0, 1.0)]
             .into_iter()
-            .chain(non.as_ref().map(|r| (r, 0.0, 0.0)))
+            .chain(
+                non.as_ref()
+                    .map(|(r, t)| [(r, 0.0, 0.0, cs), (t, 0.0, 1.0, cs)])
+                    .into_iter()
+                    .flatten(),
+            )
         {
             if let Some(f) = &r.failure {
                 out.notes.push(format!(
-                    "phi = {phi}, {} polygon, psi = {psi}: the run stopped: {f}.",
+                    "phi = {phi}, {} polygon, psi = {psi}, cells x {cells}: the run stopped: {f}.",
                     if pol == 0.0 {
                         "inscribed"
                     } else {
@@ -274,10 +320,21 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                 ));
             }
             for &(d, q) in &r.curve {
-                curves.push(&[phi, pol, psi, d, q]);
+                curves.push(&[phi, pol, psi, d, q, cells]);
             }
         }
         let tag = format!("phi{}", phi as i64);
+        out.quantity(&format!("plateau_rise_{tag}"), plateau_rise(&ins.curve));
+        for (r, name) in [(&ins, "inscribed"), (&cir, "circumscribed")] {
+            let bound = r.yield_points + 2;
+            let max = r.history.iter().map(|h| h.pivots).max().unwrap_or(0);
+            let over = r.history.iter().filter(|h| h.pivots > bound).count();
+            pivot_bound.push(format!(
+                "phi = {phi} {name}: at most {max} pivots (bound {bound}), {over} of {} \
+                 increments above it",
+                r.history.len()
+            ));
+        }
         let mid = 0.5 * (ins.capacity + cir.capacity);
         out.quantity(&format!("bearing_capacity_factor_{tag}"), mid);
         out.quantity(
@@ -295,13 +352,17 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         // psi = 0: a capacity only if the run reached the plateau; in any case the ratio to the
         // associated load at the last settlement both runs solved.
         let mut nonv = f64::NAN;
-        if let Some(r) = &non {
+        if let Some((r, twin)) = &non {
             if r.failure.is_none() {
                 nonv = r.capacity;
                 out.quantity(&format!("bearing_capacity_factor_{tag}_psi0"), r.capacity);
             }
             if let Some(&(d, q)) = r.curve.last() {
-                if let Some(&(_, qa)) = ins.curve.iter().find(|p| p.0 == d) {
+                out.quantity(
+                    &format!("settlement_over_first_yield_{tag}_psi0"),
+                    d * b / r.first_yield,
+                );
+                if let Some(&(_, qa)) = twin.curve.iter().find(|p| p.0 == d) {
                     out.quantity(&format!("nonassociated_ratio_{tag}"), q / qa);
                 }
             }
@@ -315,28 +376,33 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         if phi == 0.0 {
             main_history = ins.history.clone();
         }
-        let code = |pol: f64, psi: f64| {
+        let code = |pol: f64, psi: f64, cells: f64| {
             curves
                 .rows
                 .iter()
-                .filter(|r| r[0] == phi && r[1] == pol && r[2] == psi)
+                .filter(|r| r[0] == phi && r[1] == pol && r[2] == psi && r[5] == cells)
                 .map(|r| (r[3], r[4]))
                 .collect::<Vec<_>>()
         };
         fig.series.push(Series {
             label: format!("phi = {phi}: inscribed"),
-            points: code(0.0, 1.0),
+            points: code(0.0, 1.0, 1.0),
             style: SeriesStyle::LineMarkers,
         });
         fig.series.push(Series {
             label: format!("phi = {phi}: circumscribed"),
-            points: code(1.0, 1.0),
+            points: code(1.0, 1.0, 1.0),
             style: SeriesStyle::Dashed,
         });
         if non.is_some() {
             fig.series.push(Series {
-                label: format!("phi = {phi}: psi = 0, inscribed"),
-                points: code(0.0, 0.0),
+                label: format!("phi = {phi}: psi = 0, inscribed, cells x {cs}"),
+                points: code(0.0, 0.0, cs),
+                style: SeriesStyle::Line,
+            });
+            fig.series.push(Series {
+                label: format!("phi = {phi}: psi = 1, inscribed, cells x {cs}"),
+                points: code(0.0, 1.0, cs),
                 style: SeriesStyle::Line,
             });
         }
@@ -351,6 +417,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         }
     }
     out.history = main_history;
+    out.notes.push(format!(
+        "Pivots per increment against the paper's bound L + l + 2 (sec. 4.2; L = yield points, \
+         l = 0 contacts), associated runs: {}.",
+        pivot_bound.join("; ")
+    ));
 
     // Refinement: phi = 0, inscribed, on coarser copies of the validation mesh (cells scaled by
     // 1/2 and 3/4; the validation mesh is the finest level).
@@ -488,8 +559,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         plot: Plot::Mesh(panels),
     });
     out.notes.push(
-        "q_u is the plateau value extrapolated in settlement: the last three increments fitted \
-         with q = q_u - A / delta. Polygon codes in p_delta.csv: 0 = inscribed, 1 = circumscribed; \
+        "q_u is the plateau value: the load at the last settlement, far past collapse; \
+         plateau_rise_* is its rise over the last increment. Polygon codes in p_delta.csv: 0 = inscribed, 1 = circumscribed; \
          pattern codes in locking.csv: 0 = ordinary T3, 1 = crossed T3, 2 = T6."
             .into(),
     );

@@ -43,22 +43,22 @@ struct Params {
 }
 
 /// The result of one (mu, psi) case.
-struct Case {
+pub(crate) struct Case {
     mu: f64,
     psi: f64,
     /// (x, P_t, P_n, sliding) of each contact element, by increasing x.
-    contacts: Vec<(f64, f64, f64, bool)>,
+    pub(crate) contacts: Vec<(f64, f64, f64, bool)>,
     /// Horizontal displacement of A.
     u_a: f64,
     /// (y, u_x, u_y) along AB by increasing y.
-    ab: Vec<(f64, f64, f64)>,
+    pub(crate) ab: Vec<(f64, f64, f64)>,
     /// Sum of the accumulated plastic multipliers per element.
     plastic: Vec<f64>,
     /// Yielded integration points.
     plastic_points: usize,
-    history: Vec<StepRecord>,
+    pub(crate) history: Vec<StepRecord>,
     /// The step that ended without a certified solution.
-    failure: Option<StepRecord>,
+    pub(crate) failure: Option<StepRecord>,
 }
 
 impl Case {
@@ -72,7 +72,7 @@ fn tag(mu: f64, psi: f64) -> String {
 }
 
 /// Runs one case; `plastic = false` replaces the material by its elastic part.
-fn run_case(
+pub(crate) fn run_case(
     scene: &Scene,
     path: &Path,
     mu: f64,

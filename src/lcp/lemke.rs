@@ -543,6 +543,74 @@ pub fn solve_lemke_warm(lcp: &Lcp, settings: &LemkeSettings, guess: &[bool]) -> 
     }
 }
 
+/// The covering vector of restart `k` of [`solve_lemke_restarting`]: entries in [0.25, 1.75)
+/// from a fixed-seed generator, so that every run is reproducible.
+fn restart_covering(n: usize, k: usize) -> Vec<f64> {
+    let mut s = 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1);
+    (0..n)
+        .map(|_| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            0.25 + 1.5 * ((s >> 11) as f64 / (1u64 << 53) as f64)
+        })
+        .collect()
+}
+
+/// max |M_ij - M_ji| <= 1e-12 max |M_ij|.
+fn is_symmetric(m: &faer::Mat<f64>) -> bool {
+    let n = m.nrows();
+    let mut scale = 0.0f64;
+    let mut asym = 0.0f64;
+    for j in 0..n {
+        for i in 0..n {
+            scale = scale.max(m[(i, j)].abs());
+            if i < j {
+                asym = asym.max((m[(i, j)] - m[(j, i)]).abs());
+            }
+        }
+    }
+    asym <= 1e-12 * scale
+}
+
+/// Restarts after a ray: if `first` (a solve of `lcp` from Lemke's start with d = 1, cold or warm)
+/// ended on a ray and M is not symmetric, up to `restarts` cold solves with other positive
+/// covering vectors d (paper eq. 61 takes d = 1; any d > 0 is a valid start of Lemke's method).
+///
+/// A symmetric M here is positive semidefinite (associated flow, frictionless contact), hence
+/// copositive-plus, and the ray of d = 1 already proves that the LCP has no solution: no restart
+/// is tried. A non-symmetric M (non-associated flow, friction) is in general not copositive-plus;
+/// its ray depends on d and proves nothing, and another d can reach a solution (measured on the
+/// psi = 0 footing, where d = 1 rays and a random d solves). A `Solved` answer carries its own
+/// certificate whatever d led to it. If no restart solves, `first` is returned. Pivots of every
+/// attempt are summed; the second value is the number of restarts tried.
+pub fn restart_on_ray(
+    lcp: &Lcp,
+    settings: &LemkeSettings,
+    mut first: LcpSolution,
+    restarts: usize,
+) -> (LcpSolution, usize) {
+    if first.status != LcpStatus::RayTermination || restarts == 0 || is_symmetric(&lcp.m) {
+        return (first, 0);
+    }
+    let n = lcp.q.len();
+    let mut pivots = first.pivots;
+    for k in 0..restarts {
+        let s = LemkeSettings {
+            covering: Some(restart_covering(n, k)),
+            ..settings.clone()
+        };
+        let mut sol = solve_lemke(lcp, &s);
+        pivots += sol.pivots;
+        if sol.status == LcpStatus::Solved {
+            sol.pivots = pivots;
+            return (sol, k + 1);
+        }
+    }
+    first.pivots = pivots;
+    (first, restarts)
+}
+
 fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution> {
     let n = lcp.q.len();
     let k = g.len();
@@ -771,6 +839,33 @@ mod tests {
         );
         assert_eq!(s.status, LcpStatus::PivotLimit);
         assert_eq!(s.pivots, 0);
+    }
+
+    /// A non-symmetric LCP on which Lemke with d = 1 ends on a ray although z = (1, 0, 0) solves
+    /// it (w = q + M z = (0, 0, 4), checked by hand): a restart with another covering vector must
+    /// find a certified solution; a symmetric M gets no restart, its ray being a proof.
+    #[test]
+    fn restart_after_ray_of_nonsymmetric_m() {
+        let p = lcp(
+            &[&[-2.0, -1.0, 1.0], &[2.0, -2.0, 1.0], &[3.0, 2.0, 3.0]],
+            &[2.0, -2.0, 1.0],
+        );
+        let first = solve_lemke(&p, &LemkeSettings::default());
+        assert_eq!(first.status, LcpStatus::RayTermination);
+        let (sol, used) = restart_on_ray(&p, &LemkeSettings::default(), first.clone(), 3);
+        assert_eq!(sol.status, LcpStatus::Solved, "after {used} restarts");
+        assert!(used >= 1 && sol.pivots > first.pivots);
+        assert!(sol.certificate.holds(1e-12));
+        assert!(sol
+            .w
+            .iter()
+            .zip(&sol.z)
+            .all(|(w, z)| *w >= -1e-12 && *z >= 0.0));
+        // M = 0 (symmetric), q = -1: no solution; the ray is a proof, no restart is tried.
+        let z = lcp(&[&[0.0, 0.0], &[0.0, 0.0]], &[-1.0, -1.0]);
+        let ray = solve_lemke(&z, &LemkeSettings::default());
+        let (again, used) = restart_on_ray(&z, &LemkeSettings::default(), ray, 3);
+        assert_eq!((again.status, used), (LcpStatus::RayTermination, 0));
     }
 
     /// Warm starts from every guess of the active set give the cold start's (unique) solution

@@ -9,7 +9,7 @@ pub mod lemke;
 pub mod pdas;
 
 pub use certificate::Certificate;
-pub use lemke::{solve_lemke, solve_lemke_warm, LemkeSettings};
+pub use lemke::{restart_on_ray, solve_lemke, solve_lemke_warm, LemkeSettings};
 
 use faer::Mat;
 
@@ -37,6 +37,42 @@ pub enum LcpStatus {
     NumericalBreakdown,
 }
 
+/// The extreme eigenvalues of the symmetric part (M + M^T) / 2 of an LCP matrix.
+///
+/// A positive semidefinite M is copositive-plus, and for copositive-plus M Lemke's secondary ray
+/// proves that the LCP has no solution (Cottle, Pang & Stone 1992, Thm. 4.4.13). A negative
+/// eigenvalue (`negative > 0`) means M is not PSD: non-associated flow or friction can make it so,
+/// and then a ray proves nothing about the increment.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SymmetricSpectrum {
+    /// Smallest eigenvalue.
+    pub min: f64,
+    /// Largest eigenvalue.
+    pub max: f64,
+    /// Eigenvalues below -m eps max|lambda| (negative beyond rounding).
+    pub negative: usize,
+}
+
+impl SymmetricSpectrum {
+    /// The spectrum of (M + M^T) / 2, or `None` for an empty or non-finite M.
+    pub fn of(m: &Mat<f64>) -> Option<Self> {
+        let n = m.nrows();
+        let sym = Mat::from_fn(n, n, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
+        let ev = sym.self_adjoint_eigenvalues(faer::Side::Lower).ok()?;
+        let (min, max) = ev
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| {
+                (a.min(e), b.max(e))
+            });
+        if n == 0 || !min.is_finite() || !max.is_finite() {
+            return None;
+        }
+        let tol = n as f64 * f64::EPSILON * min.abs().max(max.abs());
+        let negative = ev.iter().filter(|&&e| e < -tol).count();
+        Some(SymmetricSpectrum { min, max, negative })
+    }
+}
+
 /// The result of a complementarity solve.
 #[derive(Debug, Clone)]
 pub struct LcpSolution {
@@ -50,4 +86,27 @@ pub struct LcpSolution {
     pub pivots: usize,
     /// Residuals computed from the original M and q.
     pub certificate: Certificate,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Hand example: M = [[2, 3], [-1, 2]] has symmetric part [[2, 1], [1, 2]], eigenvalues 1 and
+    /// 3 (PSD although M is not symmetric); [[1, 3], [3, 1]] has eigenvalues -2 and 4.
+    #[test]
+    fn symmetric_spectrum_hand_examples() {
+        let a = Mat::from_fn(2, 2, |i, j| [[2.0, 3.0], [-1.0, 2.0]][i][j]);
+        let s = SymmetricSpectrum::of(&a).unwrap();
+        assert!((s.min - 1.0).abs() < 1e-14 && (s.max - 3.0).abs() < 1e-14);
+        assert_eq!(s.negative, 0);
+        let b = Mat::from_fn(2, 2, |i, j| [[1.0, 3.0], [3.0, 1.0]][i][j]);
+        let s = SymmetricSpectrum::of(&b).unwrap();
+        assert!((s.min + 2.0).abs() < 1e-14 && (s.max - 4.0).abs() < 1e-14);
+        assert_eq!(s.negative, 1);
+        // A PSD rank-deficient matrix: the zero eigenvalue is not counted as negative.
+        let c = Mat::from_fn(2, 2, |_, _| 1.0);
+        assert_eq!(SymmetricSpectrum::of(&c).unwrap().negative, 0);
+        assert!(SymmetricSpectrum::of(&Mat::<f64>::zeros(0, 0)).is_none());
+    }
 }

@@ -552,7 +552,7 @@ fn write_all(
            (screening by the trial margin, lazy columns of M, warm start from the last active set).\n\
          - `prandtl-footing`: phi = 0, inscribed polygon, associated, T6 (the scene's mesh), the \
            scene's displacement-controlled schedule ({} increments to settlement 0.08 b); error = \
-           |q_u / c - (2 + pi)| / (2 + pi), q_u extrapolated from the last three increments as the \
+           |q_u / c - (2 + pi)| / (2 + pi), q_u the plateau (last increment) as the \
            benchmark does. `hertz-tubes`: penalty contact, the scene's two load factors (no \
            equilibrium-correction increments); error = |b / b_Hertz - 1| of the second-moment \
            half-width at P = 980 N/m (b_Hertz = 4.30562e-4 m).\n\

@@ -193,7 +193,7 @@ pub fn run_once(
     } else {
         match study {
             Study::Footing => {
-                (crate::benchmark::prandtl::extrapolate(&curve) / prandtl_nc(0.0) - 1.0).abs()
+                (crate::benchmark::prandtl::plateau(&curve) / prandtl_nc(0.0) - 1.0).abs()
             }
             Study::Hertz => {
                 let m = scene.material[0];

@@ -126,9 +126,15 @@ pub const SWEEPS: &[(&str, SweepFn)] = &[
     ("units", units::sweep),
     ("near-incompressibility", incompressible::sweep),
     ("load-step size", loadstep::sweep),
+    (
+        "load-step size (footing limit load)",
+        loadstep::footing_sweep,
+    ),
     ("penalty stiffness", penalty::sweep),
+    ("penalty stiffness (Hertz tubes)", penalty::hertz_sweep),
     ("mesh distortion", distortion::sweep),
     ("non-associated flow", ray::sweep),
+    ("high friction", ray::friction_sweep),
     ("random models", random::sweep),
 ];
 
