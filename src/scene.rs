@@ -381,9 +381,25 @@ impl Scene {
 
     /// Builds the mesh and the model (supports, loads, rigid bodies, contacts).
     pub fn build(&self, path: &Path) -> Result<(Mesh, Model), SceneError> {
-        let mesh = self
+        self.build_mapped(path, &|x| x)
+    }
+
+    /// [`Scene::build`] with every node moved by `map` before the model is built (node and edge
+    /// sets are kept, so `map` must keep boundary nodes on their boundary), e.g. to skew the
+    /// elements of a generated mesh. The moved mesh is checked again: an inverted element is
+    /// an error.
+    pub fn build_mapped(
+        &self,
+        path: &Path,
+        map: &dyn Fn([f64; 2]) -> [f64; 2],
+    ) -> Result<(Mesh, Model), SceneError> {
+        let mut mesh = self
             .build_mesh_for(path)
             .map_err(|e| invalid(path, "mesh", e))?;
+        for x in &mut mesh.nodes {
+            *x = map(*x);
+        }
+        mesh.check().map_err(|e| invalid(path, "mesh", e))?;
         let nn = mesh.nodes.len();
         let mut model = Model::new(&mesh, &self.material, 2 * self.rigid_body.len())
             .map_err(|e| invalid(path, "mesh", e))?;

@@ -144,6 +144,33 @@ fn distorted_meshes_keep_the_patch_test_and_certify() {
     assert!(ok && e < 1e-2, "{e:e}");
 }
 
+/// The plastic scene on distorted meshes: the Hill cylinder graded 50 : 1 and skewed by 15 deg
+/// keeps its plastic front to one element and its collapse pressure to 0.5 % (+ the push step);
+/// the skew map really skews (smallest angle below the undistorted mesh's) and keeps r.
+#[test]
+fn distorted_hill_cylinder_keeps_its_limit_state() {
+    let (hill, _) = reference_scene("hill-cylinder").unwrap();
+    let graded = distortion::hill_case(&hill, Some(50.0), 0.0).unwrap();
+    assert!(graded.holds() && graded.aspect > 25.0, "{graded:?}");
+    let plain = distortion::hill_case(&hill, None, 0.0).unwrap();
+    let skewed = distortion::hill_case(&hill, None, 15.0).unwrap();
+    assert!(
+        skewed.holds() && skewed.min_angle < plain.min_angle - 5.0,
+        "{skewed:?}"
+    );
+    let map = distortion::hill_skew(0.1, 0.2, 15.0);
+    for x in [
+        [0.15, 0.0],
+        [0.0, 0.12],
+        [0.13, 0.11],
+        [0.2 * 0.6, 0.2 * 0.8],
+    ] {
+        let y = map(x);
+        assert!((x[0].hypot(x[1]) - y[0].hypot(y[1])).abs() < 1e-15);
+    }
+    assert!(map([0.15, 0.0]) == [0.15, 0.0] && (map([0.13, 0.11])[1] - 0.11).abs() > 1e-3);
+}
+
 #[test]
 fn nonassociated_footing_stops_cleanly_on_a_ray() {
     let (scene, path) = reference_scene("prandtl-footing").unwrap();

@@ -251,14 +251,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             "nonassociated_psi0",
         ],
     );
-    let mut fig = Figure {
-        title: "Prandtl footing: load against settlement (Fig. 11)".into(),
-        x_label: "settlement delta / b".into(),
-        y_label: "footing pressure q / c".into(),
-        log_x: false,
-        log_y: false,
-        series: Vec::new(),
-    };
+    let mut p_delta_figures = Vec::new();
     let mut tasks = Vec::new();
     for &phi in &prm.friction_angles {
         tasks.push((phi, Polygon::Inscribed, 1.0, 1.0));
@@ -384,6 +377,14 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                 .map(|r| (r[3], r[4]))
                 .collect::<Vec<_>>()
         };
+        let mut fig = Figure {
+            title: format!("Prandtl footing, phi = {phi} deg: load against settlement (Fig. 11)"),
+            x_label: "settlement delta / b".into(),
+            y_label: "footing pressure q / c".into(),
+            log_x: false,
+            log_y: false,
+            series: Vec::new(),
+        };
         fig.series.push(Series {
             label: format!("phi = {phi}: inscribed"),
             points: code(0.0, 1.0, 1.0),
@@ -411,6 +412,21 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             label: format!("Prandtl N_c = {nc:.3}"),
             points: vec![(0.0, nc), (xmax, nc)],
             style: SeriesStyle::Dashed,
+        });
+        p_delta_figures.push(FigureOut {
+            name: format!("p_delta_{tag}"),
+            caption: format!(
+                "Footing pressure against settlement at phi = {phi} deg (the paper's Fig. 11): the \
+                 associated curves must flatten near Prandtl's N_c, the inscribed below the \
+                 circumscribed, and must not diverge past collapse{}",
+                if non.is_some() {
+                    "; psi = 0 must lie below its associated twin on the same half-scale mesh \
+                     (where it stops, Lemke ended on a ray: see the notes)."
+                } else {
+                    "."
+                }
+            ),
+            plot: Plot::Chart(fig),
         });
         if phi == 0.0 {
             t6_tresca = Some(ins);
@@ -480,15 +496,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     });
     out.quantity("observed_order_phi0", order);
     out.tables.push(conv);
-    out.figures.push(FigureOut {
-        name: "p_delta".into(),
-        caption:
-            "Footing pressure against settlement (the paper's Fig. 11): each associated curve \
-                  must flatten at Prandtl's N_c, bracketed by the inscribed and circumscribed \
-                  polygons, and must not diverge past collapse; psi = 0 lies below."
-                .into(),
-        plot: Plot::Chart(fig),
-    });
+    out.figures.extend(p_delta_figures);
 
     // Locking: phi = 0 on ordinary T3, crossed T3 and T6.
     // The T6 run is the validation run of phi = 0 above (the scene's own pattern).

@@ -184,8 +184,9 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
         lines.push(match f {
             Some(r) => format!(
                 "phi = {}, psi = {}: increment {} of {} (settlement {:.4} b) ended as {:?} after {} \
-                 pivots with {} of {} conditions in the LCP, {} active; last solved q/c = {:.3}, \
-                 plastic zone {} elements to depth {:.2} m and x = {:.2} m",
+                 pivots ({} covering restarts) with {} of {} conditions in the LCP, {} active \
+                 ({}); last solved q/c = {:.3}, plastic zone {} elements to depth {:.2} m and \
+                 x = {:.2} m",
                 c.phi,
                 c.psi,
                 r.step,
@@ -193,9 +194,11 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
                 r.load_factor,
                 r.status,
                 r.pivots,
+                r.restarts,
                 r.in_lcp,
                 r.conditions,
                 r.active,
+                r.ray_meaning(),
                 c.last_q,
                 c.plastic.0,
                 c.plastic.1,
@@ -394,8 +397,8 @@ pub fn friction_sweep(quick: bool) -> Result<Sweep, String> {
         lines.push(match f {
             Some(r) => format!(
                 "mu = {}, psi = {}: increment {} of {} (plate load factor {}) ended as {:?} \
-                 (certified {}) after {} pivots with {} conditions in the LCP; points involved: \
-                 {}; {} increments kept in the history",
+                 (certified {}) after {} pivots ({} covering restarts) with {} conditions in \
+                 the LCP ({}); points involved: {}; {} increments kept in the history",
                 c.mu,
                 c.psi,
                 r.step,
@@ -404,7 +407,9 @@ pub fn friction_sweep(quick: bool) -> Result<Sweep, String> {
                 r.status,
                 r.certified,
                 r.pivots,
+                r.restarts,
                 r.in_lcp,
+                r.ray_meaning(),
                 if r.involved.is_empty() {
                     "none listed".to_string()
                 } else {

@@ -121,12 +121,22 @@ pub use crate::benchmark::hill::plastic_radius;
 /// solution (at most to 1.4 k). Returns (rho / a at 1.3, u_b / b at 1.3, last solved p / k,
 /// total pivots).
 pub fn hill_quantities(scene: &Scene, path: &Path) -> Result<Vec<f64>, String> {
+    hill_quantities_mapped(scene, path, &|x| x)
+}
+
+/// [`hill_quantities`] on the scene's mesh with its nodes moved by `map`
+/// ([`Scene::build_mapped`]).
+pub fn hill_quantities_mapped(
+    scene: &Scene,
+    path: &Path,
+    map: &dyn Fn([f64; 2]) -> [f64; 2],
+) -> Result<Vec<f64>, String> {
     let MeshSpec::Annulus { radius, .. } = &scene.mesh else {
         return Err(fail(scene, "needs an annulus"));
     };
     let a = radius.from;
     let b = radius.segments.last().map_or(a, |s| s.to);
-    let (mesh, model) = scene.build(path).map_err(|e| fail(scene, e))?;
+    let (mesh, model) = scene.build_mapped(path, map).map_err(|e| fail(scene, e))?;
     let ub = node_at(&mesh, [b, 0.0]);
     let mut an = Analysis::new(model).map_err(|e| fail(scene, e))?;
     let st = SolverSettings::default();
