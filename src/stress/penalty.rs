@@ -15,6 +15,25 @@ use crate::stepping::{Analysis, SolverSettings, StepRecord};
 /// A step that claims ok() must have an independent equilibrium residual below this.
 pub const EQUILIBRIUM_TOL: f64 = 1e-6;
 
+/// The log-log figure of a penalty sweep against E_n / E: the error series, then the residual
+/// series (dashed).
+fn penalty_figure(
+    title: &str,
+    y_label: &str,
+    mut series: Vec<Series>,
+    resid: Vec<Series>,
+) -> Figure {
+    series.extend(resid);
+    Figure {
+        title: title.into(),
+        x_label: "E_n / E (1/m)".into(),
+        y_label: y_label.into(),
+        log_x: true,
+        log_y: true,
+        series,
+    }
+}
+
 /// One run.
 #[derive(Debug, Clone)]
 pub struct PenaltyRun {
@@ -189,15 +208,12 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
             style: SeriesStyle::Dashed,
         });
     }
-    series.extend(resid);
-    let figure = Figure {
-        title: "Contact patch: penalty stiffness against the exact-contact limit".into(),
-        x_label: "E_n / E (1/m)".into(),
-        y_label: "relative difference / imbalance".into(),
-        log_x: true,
-        log_y: true,
+    let figure = penalty_figure(
+        "Contact patch: penalty stiffness against the exact-contact limit",
+        "relative difference / imbalance",
         series,
-    };
+        resid,
+    );
     let held = runs.iter().all(honest);
     let mut probe_lines = Vec::new();
     for &r in PROBES {
@@ -585,15 +601,12 @@ pub fn hertz_sweep(quick: bool) -> Result<Sweep, String> {
             style: SeriesStyle::Dashed,
         });
     }
-    series.extend(resid);
-    let figure = Figure {
-        title: "Hertz tubes (coarse mesh): penalty half-width against exact contact".into(),
-        x_label: "E_n / E (1/m)".into(),
-        y_label: "relative difference / residual".into(),
-        log_x: true,
-        log_y: true,
+    let figure = penalty_figure(
+        "Hertz tubes (coarse mesh): penalty half-width against exact contact",
+        "relative difference / residual",
         series,
-    };
+        resid,
+    );
     let ok_steps: Vec<&HertzStep> = steps.iter().filter(|s| s.record.ok()).collect();
     let worst_imb = ok_steps.iter().map(|s| s.imbalance).fold(0.0, f64::max);
     let growth: Vec<String> = steps
