@@ -10,7 +10,9 @@
 //! w = (r - M shift) + M z.
 
 use crate::assembly::{dot_free, Conditions, Stiffness};
-use crate::lcp::{restart_on_ray, solve_lemke_warm, Lcp, LcpSolution, LcpStatus, LemkeSettings};
+use crate::lcp::{
+    restart_on_ray, solve_lemke_warm, Lcp, LcpSolution, LcpStatus, LemkeSettings, RayReport,
+};
 use faer::Mat;
 
 /// The outcome of one reduced solve on a subset of the conditions.
@@ -22,8 +24,8 @@ pub struct ReducedSolution {
     pub du: Vec<f64>,
     /// The LCP outcome.
     pub lcp: LcpSolution,
-    /// Covering-vector restarts tried after a ray ([`restart_on_ray`]).
-    pub restarts: usize,
+    /// After a ray: the restarts tried and M's definiteness ([`restart_on_ray`]).
+    pub ray: RayReport,
     /// The LCP that was solved (for export and independent checks).
     pub problem: Lcp,
     /// |K du - Phi dl - q| / |q| (infinity norms).
@@ -37,7 +39,7 @@ pub struct LcpStrategy<'a> {
     pub lemke: &'a LemkeSettings,
     /// Primal-dual active-set iterations that refine the guess first (0: off).
     pub predictor_iterations: usize,
-    /// Covering-vector restarts after a ray of a non-symmetric M ([`restart_on_ray`]).
+    /// Covering-vector restarts after a ray of a non-PSD M ([`restart_on_ray`]).
     pub restarts: usize,
 }
 
@@ -45,7 +47,7 @@ pub struct LcpStrategy<'a> {
 /// warm-started from the guessed active set `guess` (one flag per included condition; all
 /// `false` is the cold start) or, with `strategy.predictor_iterations > 0`, from the active set that a
 /// primal-dual active-set iteration predicts from that guess (the answer is always Lemke's),
-/// restarts with other covering vectors after a ray of a non-symmetric M (at most
+/// restarts with other covering vectors after a ray of a non-PSD M (at most
 /// `strategy.restarts`, [`restart_on_ray`]), and recovers du = K^-1 (q + Phi dl).
 pub fn solve_increment(
     stiff: &Stiffness,
@@ -96,7 +98,7 @@ pub fn solve_increment(
     } else {
         solve_lemke_warm(&lcp, settings, guess)
     };
-    let (sol, restarts_used) = restart_on_ray(&lcp, settings, first, strategy.restarts);
+    let (sol, ray) = restart_on_ray(&lcp, settings, first, strategy.restarts);
     let dl: Vec<f64> = if sol.status == LcpStatus::Solved {
         sol.z.iter().zip(&shift).map(|(z, s)| z - s).collect()
     } else {
@@ -115,7 +117,7 @@ pub fn solve_increment(
         dl,
         du,
         lcp: sol,
-        restarts: restarts_used,
+        ray,
         problem: lcp,
         equilibrium,
     }

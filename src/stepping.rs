@@ -31,7 +31,7 @@ pub struct SolverSettings {
     pub screen_per_block: usize,
     /// Maximum number of screen-solve-check passes per increment.
     pub max_passes: usize,
-    /// Lemke restarts with other covering vectors after a ray of a non-symmetric M (non-associated
+    /// Lemke restarts with other covering vectors after a ray of a non-PSD M (non-associated
     /// flow, friction), where the ray of d = 1 proves nothing ([`crate::lcp::restart_on_ray`]).
     /// Each restart is a cold solve. Measured on the psi = 0, phi = 30 footing (validation
     /// mesh): the second restart solved an increment whose d = 1 start had ended on a ray; at
@@ -96,8 +96,8 @@ pub struct StepRecord {
     /// For an increment without a solution: the points whose conditions are basic (z > 0) in
     /// Lemke's last basis, e.g. the points on the ray (at most 12 listed).
     pub involved: Vec<String>,
-    /// For an increment without a solution: the spectrum of the symmetric part of its last LCP's
-    /// M; a negative eigenvalue means the ray is no proof that the increment has no solution.
+    /// For an increment that ended on a ray: the spectrum of the symmetric part of its last LCP's
+    /// M; a negative eigenvalue means the ray is no proof that this LCP has no solution.
     pub spectrum: Option<crate::lcp::SymmetricSpectrum>,
 }
 
@@ -108,33 +108,34 @@ impl StepRecord {
     }
 
     /// What a ray means for this increment, from [`StepRecord::spectrum`] (empty for any other
-    /// status).
+    /// status). The LCP is the screened one: a proof covers its `in_lcp` conditions with the
+    /// `screened_out` others held at zero, not the increment with every condition.
     pub fn ray_meaning(&self) -> String {
         if self.status != LcpStatus::RayTermination {
             return String::new();
         }
         match self.spectrum {
-            Some(s) if s.negative > 0 => format!(
-                "M is not positive semidefinite ({} negative eigenvalues of its symmetric part, \
-                 the smallest {:.3e} against the largest {:.3e}), so the ray does not prove that \
-                 no solution exists",
-                s.negative, s.min, s.max
+            Some(s) if !s.is_psd() => format!(
+                "M is not positive semidefinite ({} eigenvalues of its symmetric part below -{:.0e} \
+                 of the largest, the smallest {:.3e} against {:.3e}), so the ray does not prove \
+                 that no solution exists",
+                s.negative,
+                crate::lcp::PSD_TOLERANCE,
+                s.min,
+                s.max
             ),
             Some(_) => format!(
-                "M is positive semidefinite, so the ray proves that this LCP (its {} conditions) \
-                 has no solution",
-                self.in_lcp
+                "M is positive semidefinite, so in exact arithmetic the ray proves that this LCP \
+                 has no solution (its {} conditions, with the {} screened out held at zero)",
+                self.in_lcp, self.screened_out
             ),
             None => format!(
-                "M's definiteness was not checked (more than {SPECTRUM_MAX_CONDITIONS} conditions)"
+                "M's definiteness was not checked (more than {} conditions)",
+                crate::lcp::SPECTRUM_MAX_CONDITIONS
             ),
         }
     }
 }
-
-/// Largest LCP whose symmetric-part spectrum a failed step computes (a dense eigensolve,
-/// O(m^3): about a second at this size).
-pub const SPECTRUM_MAX_CONDITIONS: usize = 2000;
 
 /// A run that stopped: the failed step's record.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -293,7 +294,7 @@ impl Analysis {
             );
             each_lcp(passes, &sol.problem, &sol.lcp);
             pivots += sol.lcp.pivots;
-            restarts += sol.restarts;
+            restarts += sol.ray.restarts;
             let mut record = StepRecord {
                 step: self.history.len() + 1,
                 load_factor: to,
@@ -321,9 +322,7 @@ impl Analysis {
                     .collect();
                 owners.dedup();
                 record.involved = owners.iter().take(12).map(|&o| self.describe(o)).collect();
-                if incl.len() <= SPECTRUM_MAX_CONDITIONS {
-                    record.spectrum = crate::lcp::SymmetricSpectrum::of(&sol.problem.m);
-                }
+                record.spectrum = sol.ray.spectrum;
                 self.history.push(record.clone());
                 return record;
             }

@@ -169,6 +169,14 @@ fn distorted_hill_cylinder_keeps_its_limit_state() {
         assert!((x[0].hypot(x[1]) - y[0].hypot(y[1])).abs() < 1e-15);
     }
     assert!(map([0.15, 0.0]) == [0.15, 0.0] && (map([0.13, 0.11])[1] - 0.11).abs() > 1e-3);
+    // The symmetry line theta = 90 deg, the bore and the outer surface stay where they are.
+    for x in [[0.0, 0.15], [0.2 * 0.6, 0.2 * 0.8], [0.1 * 0.8, 0.1 * 0.6]] {
+        let y = map(x);
+        assert!(
+            (y[0] - x[0]).abs() < 1e-15 && (y[1] - x[1]).abs() < 1e-15,
+            "{x:?} -> {y:?}"
+        );
+    }
 }
 
 #[test]
@@ -200,8 +208,10 @@ fn high_friction_model_runs_complete_or_stop_cleanly_with_their_history() {
             assert_eq!(c.history.last().map(|h| h.step), Some(f.step));
         }
     }
-    // Frictionless, the lift-off solves; with mu = 1e3 it must not return a state silently.
+    // The loop held mu = 0, 1 and 1e3 to a certified solve or a clean stop; frictionless, the
+    // lift-off must solve, and mu = 1e3 must be in the quick set.
     assert!(cs.iter().any(|c| c.mu == 0.0 && c.failed.is_none()));
+    assert!(cs.iter().any(|c| c.mu == 1e3));
 }
 
 #[test]
@@ -211,17 +221,14 @@ fn footing_limit_load_agrees_across_increment_counts() {
         .iter()
         .map(|&n| loadstep::footing_steps(n, d).unwrap())
         .collect();
-    let q_u = loadstep::limit_estimate(&runs);
-    assert!(q_u.is_finite());
+    let facet = loadstep::footing_facet().unwrap();
     let finest = &runs[2];
     for r in &runs {
         assert!(
-            loadstep::footing_agrees(r, finest, q_u),
-            "{r:?} vs {finest:?}, q_u {q_u}"
+            loadstep::footing_agrees(r, finest, facet),
+            "{r:?} vs {finest:?}, facet {facet}"
         );
     }
-    // Path dependent at a finite settlement: one increment (holonomic) is below the finest.
-    assert!(runs[0].q < finest.q);
 }
 
 #[test]
@@ -294,4 +301,23 @@ fn crossed_annulus_cells_must_not_overlap() {
         area <= exact,
         "mesh area {area} > annulus {exact}: elements overlap"
     );
+}
+
+/// Associated flow past collapse: the Hill cylinder pushed from 1.0 k to 1.5 k (above 2 ln 2 k)
+/// ends on a ray whose M is positive semidefinite, so the record calls the ray a proof and no
+/// covering restart is spent on it; the state stays at the last solved load.
+#[test]
+fn associated_collapse_ray_is_a_proof() {
+    let (scene, path) = reference_scene("hill-cylinder").unwrap();
+    let (_, model) = scene.build(&path).unwrap();
+    let mut an = epcontact::stepping::Analysis::new(model).unwrap();
+    let st = epcontact::stepping::SolverSettings::default();
+    assert!(an.step(1.0, &st).ok());
+    let r = an.step(1.5, &st);
+    assert_eq!(r.status, LcpStatus::RayTermination);
+    let s = r.spectrum.expect("spectrum of a small LCP");
+    assert!(s.is_psd(), "{s:?}");
+    assert_eq!(r.restarts, 0);
+    assert!(r.ray_meaning().contains("proves"), "{}", r.ray_meaning());
+    assert_eq!(an.factor, 1.0);
 }

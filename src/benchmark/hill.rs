@@ -240,9 +240,10 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let max_piv = an.history.iter().map(|r| r.pivots).max().unwrap_or(0);
     let max_active = an.history.iter().map(|r| r.active).max().unwrap_or(0);
     out.notes.push(format!(
-        "Pivots per increment: at most {max_piv} with at most {max_active} active conditions; \
-         the paper's bound L + l + 2 counts all {} conditions.",
-        an.history.last().map_or(0, |r| r.conditions)
+        "Pivots per increment (all screening passes summed): at most {max_piv} with at most \
+         {max_active} active conditions; the paper's bound L + l + 2 (sec. 4.2, L = yield \
+         points, l = 0 contacts) is {}.",
+        an.model.points.iter().filter(|p| p.law.is_some()).count() + 2
     ));
     out.history = an.history.clone();
 

@@ -45,7 +45,7 @@ pub struct FootingRun {
     pub curve: Vec<(f64, f64)>,
     /// Plateau value q_u / c (see [`plateau`]).
     pub capacity: f64,
-    /// Settlement at first yield (m), from the elastic solution.
+    /// Settlement at first yield (m), from the elastic solution of the same mesh.
     pub first_yield: f64,
     /// Step records.
     pub history: Vec<StepRecord>,
@@ -93,17 +93,46 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
         message: e,
     })?;
     let footing = prescribe_footing(&mesh, &mut model, top, b);
-    let mut an = Analysis::new(model).map_err(|e| BenchmarkError::Failed {
-        scene: scene.id.clone(),
-        message: e.to_string(),
-    })?;
     let settings = SolverSettings::default();
+    let failed = |e: String| BenchmarkError::Failed {
+        scene: scene.id.clone(),
+        message: e,
+    };
+    // First yield from the purely elastic response to a unit settlement factor (the same model
+    // with its yield laws removed, one linear solve): the smallest factor at which a point
+    // reaches one of its planes, times b.
+    let first_yield = {
+        let mut elastic = model.clone();
+        for p in &mut elastic.points {
+            p.law = None;
+        }
+        let mut ea = Analysis::new(elastic).map_err(|e| failed(e.to_string()))?;
+        if !ea.step(1.0, &settings).ok() {
+            return Err(failed(
+                "the elastic solve for the first yield failed".into(),
+            ));
+        }
+        model
+            .points
+            .iter()
+            .zip(&ea.model.points)
+            .filter_map(|(p, e)| {
+                let law = p.law.as_ref()?;
+                let g = &law.a * &e.stress;
+                (0..g.len())
+                    .filter(|&i| g[i] > 0.0)
+                    .map(|i| law.k[i] / g[i])
+                    .reduce(f64::min)
+            })
+            .fold(f64::INFINITY, f64::min)
+            * b
+    };
+    let mut an = Analysis::new(model).map_err(|e| failed(e.to_string()))?;
     let load = |an: &Analysis| -> f64 {
         let r = an.reactions();
         -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>() / (b * c)
     };
     let mut curve = Vec::new();
-    let mut first_yield = f64::NAN;
     let mut failure = None;
     for &f in &scene.load.factors {
         let rec = an.step(f, &settings);
@@ -117,25 +146,6 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
                 rec.ray_meaning()
             ));
             break;
-        }
-        if first_yield.is_nan() {
-            // Elastic first step: scale to the first yield.
-            first_yield = an
-                .model
-                .points
-                .iter()
-                .filter_map(|p| {
-                    let law = p.law.as_ref()?;
-                    let g = &law.a * &p.stress;
-                    (0..g.len())
-                        .filter(|&i| g[i] > 0.0)
-                        .map(|i| law.k[i] / g[i])
-                        .reduce(f64::min)
-                })
-                .fold(f64::INFINITY, f64::min)
-                .min(1.0)
-                * f
-                * b;
         }
         curve.push((f, load(&an)));
     }
@@ -189,9 +199,10 @@ pub fn prescribe_footing(
 /// q_u: the plateau of the discrete P-delta curve, read as its last solved point.
 ///
 /// With perfect plasticity and a polygonal yield surface every increment is linear between
-/// active-set changes, so the discrete curve is piecewise linear and reaches the mesh's own limit
-/// load at a finite settlement; past it only the slow creep of contained flow remains, which
-/// [`plateau_rise`] measures. (A fit q = q_u - A / delta over the last three increments, used
+/// active-set changes, so the discrete curve is piecewise linear; it bends over at collapse and
+/// then rises only by the slow creep of contained flow, which [`plateau_rise`] measures (on the
+/// inscribed run). The last point is therefore a lower estimate of the mesh's limit load, short
+/// of it by at most that creep. (A fit q = q_u - A / delta over the last three increments, used
 /// before, overshot: on the validation mesh it added +1.4 % to a curve that rose 0.13 % over its
 /// last increment.)
 pub fn plateau(curve: &[(f64, f64)]) -> f64 {
@@ -249,6 +260,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             "circumscribed",
             "midpoint",
             "nonassociated_psi0",
+            "associated_twin",
         ],
     );
     let mut p_delta_figures = Vec::new();
@@ -360,7 +372,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                 }
             }
         }
-        summary.push(&[phi, nc, ins.capacity, cir.capacity, mid, nonv]);
+        let twin = non.as_ref().map_or(f64::NAN, |(_, t)| t.capacity);
+        summary.push(&[phi, nc, ins.capacity, cir.capacity, mid, nonv, twin]);
         let last = ins.curve.last().map_or(0.0, |p| p.0) * b;
         out.quantity(
             &format!("settlement_over_first_yield_{tag}"),
@@ -434,8 +447,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     }
     out.history = main_history;
     out.notes.push(format!(
-        "Pivots per increment against the paper's bound L + l + 2 (sec. 4.2; L = yield points, \
-         l = 0 contacts), associated runs: {}.",
+        "Pivots per increment (all screening passes summed) against the paper's bound \
+         L + l + 2 (sec. 4.2; L = yield points, l = 0 contacts), associated runs: {}.",
         pivot_bound.join("; ")
     ));
 
@@ -568,7 +581,9 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     });
     out.notes.push(
         "q_u is the plateau value: the load at the last settlement, far past collapse; \
-         plateau_rise_* is its rise over the last increment. Polygon codes in p_delta.csv: 0 = inscribed, 1 = circumscribed; \
+         plateau_rise_* is its rise over the last increment. In bearing_capacity.csv the \
+         nonassociated_psi0 and associated_twin columns are on the half-scale mesh (cells x \
+         0.5), the others on the validation mesh. Polygon codes in p_delta.csv: 0 = inscribed, 1 = circumscribed; \
          pattern codes in locking.csv: 0 = ordinary T3, 1 = crossed T3, 2 = T6."
             .into(),
     );

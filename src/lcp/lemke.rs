@@ -557,58 +557,64 @@ fn restart_covering(n: usize, k: usize) -> Vec<f64> {
         .collect()
 }
 
-/// max |M_ij - M_ji| <= 1e-12 max |M_ij|.
-fn is_symmetric(m: &faer::Mat<f64>) -> bool {
-    let n = m.nrows();
-    let mut scale = 0.0f64;
-    let mut asym = 0.0f64;
-    for j in 0..n {
-        for i in 0..n {
-            scale = scale.max(m[(i, j)].abs());
-            if i < j {
-                asym = asym.max((m[(i, j)] - m[(j, i)]).abs());
-            }
-        }
-    }
-    asym <= 1e-12 * scale
+/// What [`restart_on_ray`] found out about a ray.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RayReport {
+    /// Covering-vector restarts tried.
+    pub restarts: usize,
+    /// The spectrum of M's symmetric part (computed after a ray, up to
+    /// [`super::SPECTRUM_MAX_CONDITIONS`] conditions).
+    pub spectrum: Option<super::SymmetricSpectrum>,
 }
 
-/// Restarts after a ray: if `first` (a solve of `lcp` from Lemke's start with d = 1, cold or warm)
-/// ended on a ray and M is not symmetric, up to `restarts` cold solves with other positive
-/// covering vectors d (paper eq. 61 takes d = 1; any d > 0 is a valid start of Lemke's method).
+/// Restarts after a ray: if `first` (a solve of `lcp` from Lemke's start with the covering vector
+/// of `settings`, d = 1 by default, cold or warm) ended on a ray and M is not positive
+/// semidefinite, up to `restarts` cold solves with other positive covering vectors (paper eq. 61
+/// takes d = 1; any d > 0 is a valid start of Lemke's method), each capped at 10 (m + 1) pivots.
 ///
-/// A symmetric M here is positive semidefinite (associated flow, frictionless contact), hence
-/// copositive-plus, and the ray of d = 1 already proves that the LCP has no solution: no restart
-/// is tried. A non-symmetric M (non-associated flow, friction) is in general not copositive-plus;
-/// its ray depends on d and proves nothing, and another d can reach a solution (measured on the
-/// psi = 0 footing, where d = 1 rays and a random d solves). A `Solved` answer carries its own
-/// certificate whatever d led to it. If no restart solves, `first` is returned. Pivots of every
-/// attempt are summed; the second value is the number of restarts tried.
+/// A PSD M (associated flow, frictionless contact; [`super::SymmetricSpectrum::is_psd`]) is
+/// copositive-plus, and its ray already proves that this LCP has no solution: no restart is
+/// tried. Otherwise (non-associated flow, friction; or M too large for the spectrum check) a ray
+/// depends on d and proves nothing, and another d can reach a solution (measured on the psi = 0
+/// footing, where d = 1 rays and a random d solves). A `Solved` answer carries its own
+/// certificate whatever d led to it; for such M the LCP may have several solutions, and another
+/// d may pick another one. If no restart solves, `first` is returned. Pivots of every attempt are
+/// summed into the returned solution.
 pub fn restart_on_ray(
     lcp: &Lcp,
     settings: &LemkeSettings,
     mut first: LcpSolution,
     restarts: usize,
-) -> (LcpSolution, usize) {
-    if first.status != LcpStatus::RayTermination || restarts == 0 || is_symmetric(&lcp.m) {
-        return (first, 0);
+) -> (LcpSolution, RayReport) {
+    if first.status != LcpStatus::RayTermination {
+        return (first, RayReport::default());
+    }
+    let spectrum = super::SymmetricSpectrum::of(&lcp.m);
+    let mut report = RayReport {
+        restarts: 0,
+        spectrum,
+    };
+    if restarts == 0 || spectrum.is_some_and(|s| s.is_psd()) {
+        return (first, report);
     }
     let n = lcp.q.len();
     let mut pivots = first.pivots;
     for k in 0..restarts {
+        report.restarts = k + 1;
         let s = LemkeSettings {
             covering: Some(restart_covering(n, k)),
+            max_pivots: Some(settings.pivot_limit(n).min(10 * (n + 1))),
             ..settings.clone()
         };
         let mut sol = solve_lemke(lcp, &s);
         pivots += sol.pivots;
         if sol.status == LcpStatus::Solved {
             sol.pivots = pivots;
-            return (sol, k + 1);
+            return (sol, report);
         }
     }
     first.pivots = pivots;
-    (first, restarts)
+    (first, report)
 }
 
 fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution> {
@@ -842,30 +848,45 @@ mod tests {
     }
 
     /// A non-symmetric LCP on which Lemke with d = 1 ends on a ray although z = (1, 0, 0) solves
-    /// it (w = q + M z = (0, 0, 4), checked by hand): a restart with another covering vector must
-    /// find a certified solution; a symmetric M gets no restart, its ray being a proof.
+    /// it (w = q + M z = (0, 0, 4), checked by hand): its symmetric part is indefinite, and a
+    /// restart with another covering vector must find a certified solution. A PSD M gets no
+    /// restart, its ray being a proof; a symmetric indefinite M does get them.
     #[test]
-    fn restart_after_ray_of_nonsymmetric_m() {
+    fn restart_after_ray_of_indefinite_m() {
         let p = lcp(
             &[&[-2.0, -1.0, 1.0], &[2.0, -2.0, 1.0], &[3.0, 2.0, 3.0]],
             &[2.0, -2.0, 1.0],
         );
         let first = solve_lemke(&p, &LemkeSettings::default());
         assert_eq!(first.status, LcpStatus::RayTermination);
-        let (sol, used) = restart_on_ray(&p, &LemkeSettings::default(), first.clone(), 3);
-        assert_eq!(sol.status, LcpStatus::Solved, "after {used} restarts");
-        assert!(used >= 1 && sol.pivots > first.pivots);
+        let (sol, rep) = restart_on_ray(&p, &LemkeSettings::default(), first.clone(), 3);
+        assert_eq!(
+            sol.status,
+            LcpStatus::Solved,
+            "after {} restarts",
+            rep.restarts
+        );
+        assert!(rep.restarts >= 1 && sol.pivots > first.pivots);
+        assert!(rep.spectrum.is_some_and(|s| !s.is_psd()));
         assert!(sol.certificate.holds(1e-12));
         assert!(sol
             .w
             .iter()
             .zip(&sol.z)
             .all(|(w, z)| *w >= -1e-12 && *z >= 0.0));
-        // M = 0 (symmetric), q = -1: no solution; the ray is a proof, no restart is tried.
-        let z = lcp(&[&[0.0, 0.0], &[0.0, 0.0]], &[-1.0, -1.0]);
+        // M = [[1, 0], [0, 0]] (PSD), q = (-1, -1): no solution (w_2 = -1); the ray is a proof.
+        let z = lcp(&[&[1.0, 0.0], &[0.0, 0.0]], &[-1.0, -1.0]);
         let ray = solve_lemke(&z, &LemkeSettings::default());
-        let (again, used) = restart_on_ray(&z, &LemkeSettings::default(), ray, 3);
-        assert_eq!((again.status, used), (LcpStatus::RayTermination, 0));
+        let (again, rep) = restart_on_ray(&z, &LemkeSettings::default(), ray, 3);
+        assert_eq!((again.status, rep.restarts), (LcpStatus::RayTermination, 0));
+        // M = [[0, 1], [1, 0]] (symmetric, eigenvalues -1 and 1), q = (-1, -1): z = (1, 1) gives
+        // w = (0, 0); whatever d = 1 does, an indefinite M must not be declared a proof.
+        let ind = lcp(&[&[0.0, 1.0], &[1.0, 0.0]], &[-1.0, -1.0]);
+        let s = solve_lemke(&ind, &LemkeSettings::default());
+        if s.status == LcpStatus::RayTermination {
+            let (_, rep) = restart_on_ray(&ind, &LemkeSettings::default(), s, 3);
+            assert!(rep.restarts >= 1 && rep.spectrum.is_some_and(|s| !s.is_psd()));
+        }
     }
 
     /// Warm starts from every guess of the active set give the cold start's (unique) solution

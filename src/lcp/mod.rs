@@ -9,7 +9,7 @@ pub mod lemke;
 pub mod pdas;
 
 pub use certificate::Certificate;
-pub use lemke::{restart_on_ray, solve_lemke, solve_lemke_warm, LemkeSettings};
+pub use lemke::{restart_on_ray, solve_lemke, solve_lemke_warm, LemkeSettings, RayReport};
 
 use faer::Mat;
 
@@ -37,26 +37,41 @@ pub enum LcpStatus {
     NumericalBreakdown,
 }
 
+/// Relative level below which an eigenvalue of (M + M^T) / 2 counts as negative: an eigenvalue
+/// under -1e-6 max|lambda| is far beyond the rounding with which M = U - C K^-1 Phi is formed
+/// (about eps cond(K) relative, below 1e-8 on our meshes: associated M is PSD up to that), and far
+/// above the negative eigenvalues that non-associated flow and friction produce (measured
+/// -1.4e-3 .. -1.9e-5 of the largest).
+pub const PSD_TOLERANCE: f64 = 1e-6;
+
+/// Largest LCP whose symmetric-part spectrum is computed after a ray (a dense eigensolve,
+/// O(m^3): about a second at this size).
+pub const SPECTRUM_MAX_CONDITIONS: usize = 2000;
+
 /// The extreme eigenvalues of the symmetric part (M + M^T) / 2 of an LCP matrix.
 ///
 /// A positive semidefinite M is copositive-plus, and for copositive-plus M Lemke's secondary ray
-/// proves that the LCP has no solution (Cottle, Pang & Stone 1992, Thm. 4.4.13). A negative
-/// eigenvalue (`negative > 0`) means M is not PSD: non-associated flow or friction can make it so,
-/// and then a ray proves nothing about the increment.
+/// (with any covering vector d > 0) proves that the LCP has no solution (Cottle, Pang & Stone
+/// 1992, Thm. 4.4.13). A negative eigenvalue (`negative > 0`) means M is not PSD: non-associated
+/// flow or friction can make it so, and then a ray proves nothing.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct SymmetricSpectrum {
     /// Smallest eigenvalue.
     pub min: f64,
     /// Largest eigenvalue.
     pub max: f64,
-    /// Eigenvalues below -m eps max|lambda| (negative beyond rounding).
+    /// Eigenvalues below -[`PSD_TOLERANCE`] max|lambda|.
     pub negative: usize,
 }
 
 impl SymmetricSpectrum {
-    /// The spectrum of (M + M^T) / 2, or `None` for an empty or non-finite M.
+    /// The spectrum of (M + M^T) / 2, or `None` for an empty or non-finite M or one larger than
+    /// [`SPECTRUM_MAX_CONDITIONS`].
     pub fn of(m: &Mat<f64>) -> Option<Self> {
         let n = m.nrows();
+        if n == 0 || n > SPECTRUM_MAX_CONDITIONS {
+            return None;
+        }
         let sym = Mat::from_fn(n, n, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]));
         let ev = sym.self_adjoint_eigenvalues(faer::Side::Lower).ok()?;
         let (min, max) = ev
@@ -64,12 +79,17 @@ impl SymmetricSpectrum {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &e| {
                 (a.min(e), b.max(e))
             });
-        if n == 0 || !min.is_finite() || !max.is_finite() {
+        if !min.is_finite() || !max.is_finite() {
             return None;
         }
-        let tol = n as f64 * f64::EPSILON * min.abs().max(max.abs());
+        let tol = PSD_TOLERANCE * min.abs().max(max.abs());
         let negative = ev.iter().filter(|&&e| e < -tol).count();
         Some(SymmetricSpectrum { min, max, negative })
+    }
+
+    /// M is positive semidefinite up to [`PSD_TOLERANCE`].
+    pub fn is_psd(&self) -> bool {
+        self.negative == 0
     }
 }
 

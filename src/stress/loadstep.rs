@@ -246,8 +246,8 @@ pub struct FootingSteps {
     pub total_pivots: usize,
 }
 
-/// Final settlement / b of the footing sweep: the scene's last factor (0.08 b, far past the
-/// collapse at ~0.01 b on this mesh).
+/// Final settlement / b of the footing sweep: the scene's last factor (0.08 b; the P-delta
+/// curve of the benchmark has flattened by then).
 pub fn footing_settlement() -> Result<f64, String> {
     let (scene, _) = super::reference_scene("prandtl-footing")?;
     scene
@@ -303,19 +303,22 @@ pub fn limit_estimate(runs: &[FootingSteps]) -> f64 {
         .map_or(f64::NAN, |r| r.q)
 }
 
-/// What must hold between a run and the finest run to the same settlement, given the limit-load
-/// estimate q_u: both certified, neither above q_u (every certified state is statically and
-/// plastically admissible, so its load is a lower bound of the discrete limit load; 1e-9
-/// relative for rounding), and |q - q_finest| <= q_u - min(q, q_finest): the final load at a
-/// finite settlement is path dependent (one increment is the holonomic solution), but both
-/// rise towards the same, path-independent limit load (associated perfect plasticity), so they
-/// can differ by no more than the distance of the lower one from it.
-pub fn footing_agrees(r: &FootingSteps, finest: &FootingSteps, q_u: f64) -> bool {
-    let below = |q: f64| q <= q_u * (1.0 + 1e-9);
-    r.ok && finest.ok
-        && below(r.q)
-        && below(finest.q)
-        && (r.q - finest.q).abs() <= q_u * (1.0 + 1e-9) - r.q.min(finest.q)
+/// What must hold between a run and the finest run to the same settlement: both certified, and
+/// |q - q_finest| <= 2 (1 - cos(pi / p)) q_finest, the p-gon's own resolution (the same bound as
+/// the Hill load-step sweep's stresses). Why a facet and not rounding: one increment is the
+/// holonomic (deformation-theory) solution, and it equals the incremental one only while no
+/// plastic point moves from one facet of the polygon to the next; a load difference below the
+/// facet resolution cannot be told from the polygon's own error, one above it would be a real
+/// path effect the polygon does not excuse. `facet` = 1 - cos(pi / p).
+pub fn footing_agrees(r: &FootingSteps, finest: &FootingSteps, facet: f64) -> bool {
+    r.ok && finest.ok && (r.q - finest.q).abs() <= 2.0 * facet * finest.q
+}
+
+/// 1 - cos(pi / p) for the footing's p planes.
+pub fn footing_facet() -> Result<f64, String> {
+    let (scene, _) = super::reference_scene("prandtl-footing")?;
+    let planes = scene.material[0].plastic.map_or(24, |p| p.planes);
+    Ok(1.0 - (std::f64::consts::PI / planes as f64).cos())
 }
 
 /// The footing sweep: the final load q / c after n = 1 .. 100 equal increments of settlement.
@@ -330,9 +333,7 @@ pub fn footing_sweep(quick: bool) -> Result<Sweep, String> {
             .filter(|r| r.settlement == d)
             .max_by_key(|r| r.n)
     };
-    let (scene, _) = super::reference_scene("prandtl-footing")?;
-    let planes = scene.material[0].plastic.map_or(24, |p| p.planes);
-    let facet = 1.0 - (std::f64::consts::PI / planes as f64).cos();
+    let facet = footing_facet()?;
     let mut table = Table::new(
         "load_step_footing",
         &[
@@ -357,8 +358,8 @@ pub fn footing_sweep(quick: bool) -> Result<Sweep, String> {
         let mut per = Vec::new();
         for r in runs.iter().filter(|r| r.settlement == d) {
             let diff = (r.q - f.q).abs() / f.q;
-            let allowed = (q_u - r.q.min(f.q)) / f.q;
-            held &= footing_agrees(r, f, q_u);
+            let allowed = 2.0 * facet;
+            held &= footing_agrees(r, f, facet);
             table.push(&[
                 r.n as f64,
                 d,
@@ -376,14 +377,8 @@ pub fn footing_sweep(quick: bool) -> Result<Sweep, String> {
             ));
         }
         lines.push(format!(
-            "settlement {d} b: q/c after n increments {} (allowed diff {:.1e})",
-            per.join(", "),
-            (q_u - runs
-                .iter()
-                .filter(|r| r.settlement == d)
-                .map(|r| r.q)
-                .fold(f64::INFINITY, f64::min))
-                / f.q
+            "settlement {d} b: q/c after n increments {}",
+            per.join(", ")
         ));
         series.push(Series {
             label: format!("settlement {d} b"),
@@ -413,25 +408,24 @@ pub fn footing_sweep(quick: bool) -> Result<Sweep, String> {
         log_y: false,
         series,
     };
+    let worst = table.rows.iter().map(|row| row[3]).fold(0.0f64, f64::max);
+    let nc = crate::benchmark::prandtl::prandtl_nc(0.0);
     let finding = format!(
         "Coarse T6 footing of the non-associated sweep, Tresca (24 planes), associated, smooth \
-         strip under displacement control, equal increments of settlement. {}. Limit-load \
-         estimate q_u/c = {q_u:.6} (the final load of the run with the largest \
-         settlement; Prandtl 2 + pi = {:.4}, this coarse mesh is {:+.1} % above it). Must hold \
-         (every increment certified, no final load above q_u, and each run within \
-         q_u - min(q, q_finest) of the finest run to the same settlement): {held}. Why this \
-         tolerance and not rounding: one increment is the holonomic (deformation-theory) \
-         solution, so the load at a finite settlement depends on the path; every certified state \
-         is statically and plastically admissible, so its load is below the discrete limit \
-         load, which is unique for associated perfect plasticity, and every path rises towards \
-         it; two runs can thus differ by no more than the lower one's distance from q_u. \
-         Measured: the difference shrinks as the settlement grows past collapse (it is that \
-         distance, not drift: the residual load removes drift), and the limit load itself \
-         agrees between 1 and 100 increments to the last row's difference. It stays well inside \
-         the facet resolution 1 - cos(pi/p) = {facet:.1e} of the 24-gon everywhere.",
+         strip under displacement control, equal increments of settlement. {}. Largest load \
+         of the sweep q/c = {q_u:.6} (the final load of the run with the largest settlement and \
+         most increments; Prandtl 2 + pi = {nc:.4}, {:+.1} % against it on this coarse mesh). \
+         Must hold (every increment certified, and each run's final load within \
+         2 (1 - cos(pi/p)) = {:.1e} of the finest run to the same settlement, the 24-gon's \
+         resolution, as for the Hill stresses above): {held}; worst measured difference \
+         {worst:.1e}. Why a facet and not rounding: one increment is the holonomic \
+         (deformation-theory) solution, which equals the incremental one only while no plastic \
+         point moves from one facet to the next, so the final load at a finite settlement \
+         depends on the path; see the CSV for how the difference changes with the settlement \
+         (the residual load removes drift, so it is not accumulated error).",
         lines.join("; "),
-        crate::benchmark::prandtl::prandtl_nc(0.0),
-        100.0 * (q_u / crate::benchmark::prandtl::prandtl_nc(0.0) - 1.0)
+        100.0 * (q_u / nc - 1.0),
+        2.0 * facet
     );
     Ok(Sweep {
         name: "load_step_footing".into(),

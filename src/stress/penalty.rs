@@ -322,15 +322,6 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
     })
 }
 
-/// The second penalty sweep: `hertz-tubes` (a tube on a rigid frictionless plane, penalty line
-/// contact; src/benchmark/hertz.rs) on a coarse mesh, E_n = ratio E for ratio 1e-2 .. 1e10 (1/m)
-/// at the scene's loads, against the exact-contact (Signorini) run of the benchmark on the same
-/// mesh. The half-width is the benchmark's second-moment recovery b^2 = 4 sum F x^2 / sum F; the
-/// outermost node in contact is reported as the node-based measure. Must hold: every ok() step
-/// has an independent imbalance below [`EQUILIBRIUM_TOL`] (honest), the half-width error against
-/// exact contact never grows with the ratio (beyond round-off) and, at the stiffest certified
-/// ratio, is below one contact element (h / b) with the outermost contact node the exact run's.
-///
 /// The coarse mesh: the scene's cell counts scaled by this factor (the benchmark's refinement
 /// helper), full and quick sizes.
 pub fn hertz_scale(quick: bool) -> f64 {
@@ -487,7 +478,14 @@ pub fn hertz_converges(steps: &[&HertzStep], exact: (f64, f64), h: f64) -> (bool
     (monotone && end && (order - 1.0).abs() <= 0.15, order)
 }
 
-/// The Hertz penalty sweep.
+/// The second penalty sweep: `hertz-tubes` (a tube on a rigid frictionless plane, penalty line
+/// contact; src/benchmark/hertz.rs) on a coarse mesh, E_n = ratio E for ratio 1e-2 .. 1e10 (1/m)
+/// at the scene's loads, against the exact-contact (Signorini) run of the benchmark on the same
+/// mesh. The half-width is the benchmark's second-moment recovery b^2 = 4 sum F x^2 / sum F; the
+/// outermost node in contact is reported as the node-based measure. Must hold: every ok() step
+/// has an independent imbalance below [`EQUILIBRIUM_TOL`] (honest), the half-width error against
+/// exact contact never grows with the ratio (beyond round-off) and, at the stiffest certified
+/// ratio, is below one contact element (h / b) with the outermost contact node the exact run's.
 pub fn hertz_sweep(quick: bool) -> Result<Sweep, String> {
     let (scene, path) = hertz_scene(quick)?;
     let exact = hertz_exact(&scene, &path)?;
@@ -572,7 +570,7 @@ pub fn hertz_sweep(quick: bool) -> Result<Sweep, String> {
             })
             .collect();
         lines.push(format!(
-            "P = {p} N/m: exact contact b = {be:.6e} m (Hertz {bh:.6e} m, {:+.1} %), outermost \
+            "P = {p:.0} N/m: exact contact b = {be:.6e} m (Hertz {bh:.6e} m, {:+.1} %), outermost \
              contact node {le:.4e} m; penalty E_n/E (1/m): {}; observed order in 1 / E_n from \
              {ORDER_FROM:.0e} on {order:.3}; converges: {conv}{}",
             100.0 * (be / bh - 1.0),
@@ -591,12 +589,12 @@ pub fn hertz_sweep(quick: bool) -> Result<Sweep, String> {
             }
         ));
         series.push(Series {
-            label: format!("P = {p} N/m: |b - b_exact| / b_exact"),
+            label: format!("P = {p:.0} N/m: |b - b_exact| / b_exact"),
             points: pts,
             style: SeriesStyle::LineMarkers,
         });
         resid.push(Series {
-            label: format!("P = {p} N/m: recorded equilibrium residual"),
+            label: format!("P = {p:.0} N/m: recorded equilibrium residual"),
             points: eq,
             style: SeriesStyle::Dashed,
         });
@@ -619,7 +617,7 @@ pub fn hertz_sweep(quick: bool) -> Result<Sweep, String> {
         .filter(|s| !s.record.ok())
         .map(|s| {
             format!(
-                "P = {}, E_n/E = {:.0e}: {:?}, equilibrium {:.1e}, imbalance {:.1e}",
+                "P = {:.0}, E_n/E = {:.0e}: {:?}, equilibrium {:.1e}, imbalance {:.1e}",
                 s.load, s.ratio, s.record.status, s.record.equilibrium, s.imbalance
             )
         })
@@ -629,7 +627,7 @@ pub fn hertz_sweep(quick: bool) -> Result<Sweep, String> {
         .filter(|s| !hertz_honest(s))
         .map(|s| {
             format!(
-                "P = {}, E_n/E = {:.0e} (imbalance {:.1e})",
+                "P = {:.0}, E_n/E = {:.0e} (imbalance {:.1e})",
                 s.load, s.ratio, s.imbalance
             )
         })

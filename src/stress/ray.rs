@@ -247,19 +247,7 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
     })
 }
 
-/// The high-friction part: `rock-specimen` (src/benchmark/rock.rs, a Mohr-Coulomb specimen
-/// between rough rigid plates, penalty contact with E_t = E_n) with mu = 1, 2, 10, 1e3 (and
-/// 0 .. 0.5 for contrast), first
-/// pressed by the scene's force P (force control), then under displacement control of the plate
-/// pressed to that run's final top-corner settlement and lifted off again (the plate above the
-/// specimen), so that contacts that stuck with a tangential force while pressing must open. A single contact point whose trial
-/// opens while it slides ends Lemke on a secondary ray from mu = 2 on (the degenerate sweep: its
-/// M is copositive but not copositive-plus); here the whole model is at stake. What must hold:
-/// the run either solves every increment or stops at the first failed one with its status and
-/// StepRecord::involved in the record, every earlier increment certified and the history kept.
-/// Measured: from mu = 0.3 on the lift-off increment ends on a ray (the contacts that open still
-/// carry the stuck tangential force of the press); whether the model has a solution there is not
-/// proven (the single-point sweep shows that Lemke can end on a ray although one exists).
+/// Friction coefficients of the high-friction sweep ([`friction_sweep`]).
 pub const FRICTIONS: &[f64] = &[0.0, 0.01, 0.1, 0.3, 0.5, 1.0, 2.0, 10.0, 1e3];
 
 /// The displacement path of the plate, in units of the force-controlled press's settlement:
@@ -352,7 +340,19 @@ pub fn friction_holds(c: &FrictionCase) -> bool {
     }
 }
 
-/// The high-friction sweep.
+/// The high-friction part: `rock-specimen` (src/benchmark/rock.rs, a Mohr-Coulomb specimen
+/// between rough rigid plates, penalty contact with E_t = E_n) with mu = 1, 2, 10, 1e3 (and
+/// 0 .. 0.5 for contrast), first
+/// pressed by the scene's force P (force control), then under displacement control of the plate
+/// pressed to that run's final top-corner settlement and lifted off again (the plate above the
+/// specimen), so that contacts that stuck with a tangential force while pressing must open. A single contact point whose trial
+/// opens while it slides ends Lemke on a secondary ray from mu = 2 on (the degenerate sweep: its
+/// M is copositive but not copositive-plus); here the whole model is at stake. What must hold:
+/// the run either solves every increment or stops at the first failed one with its status and
+/// StepRecord::involved in the record, every earlier increment certified and the history kept.
+/// Measured: from mu = 0.3 on the lift-off increment ends on a ray (the contacts that open still
+/// carry the stuck tangential force of the press); whether the model has a solution there is not
+/// proven (the single-point sweep shows that Lemke can end on a ray although one exists).
 pub fn friction_sweep(quick: bool) -> Result<Sweep, String> {
     let cs = friction_cases(quick)?;
     let mut table = Table::new(
