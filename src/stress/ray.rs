@@ -136,25 +136,33 @@ pub fn case_holds(c: &RayCase) -> bool {
     stops && c.all_certified && (!must_complete || complete)
 }
 
+/// CSV columns shared by the run tables of the non-associated and high-friction sweeps.
+const RUN_COLUMNS: [&str; 7] = [
+    "psi",
+    "increments_scheduled",
+    "increments_solved",
+    "failed_increment",
+    "failed_status",
+    "failed_pivots",
+    "failed_in_lcp",
+];
+
 /// The sweep.
 pub fn sweep(quick: bool) -> Result<Sweep, String> {
     let cs = cases(quick)?;
     let mut table = Table::new(
         "nonassociated",
         &[
-            "phi_deg",
-            "psi",
-            "increments_scheduled",
-            "increments_solved",
-            "failed_increment",
-            "failed_status",
-            "failed_pivots",
-            "failed_in_lcp",
-            "last_q_over_c",
-            "plastic_elements",
-            "plastic_depth_m",
-            "plastic_width_m",
-        ],
+            &["phi_deg"][..],
+            &RUN_COLUMNS,
+            &[
+                "last_q_over_c",
+                "plastic_elements",
+                "plastic_depth_m",
+                "plastic_width_m",
+            ][..],
+        ]
+        .concat(),
     );
     let mut pts1 = Vec::new();
     let mut pts0 = Vec::new();
@@ -358,19 +366,16 @@ pub fn friction_sweep(quick: bool) -> Result<Sweep, String> {
     let mut table = Table::new(
         "high_friction",
         &[
-            "mu",
-            "psi",
-            "increments_scheduled",
-            "increments_solved",
-            "failed_increment",
-            "failed_status",
-            "failed_pivots",
-            "failed_in_lcp",
-            "involved_points",
-            "sliding_contacts_last_solved",
-            "open_contacts_last_solved",
-            "max_pivots",
-        ],
+            &["mu"][..],
+            &RUN_COLUMNS,
+            &[
+                "involved_points",
+                "sliding_contacts_last_solved",
+                "open_contacts_last_solved",
+                "max_pivots",
+            ][..],
+        ]
+        .concat(),
     );
     let mut pts = [Vec::new(), Vec::new()];
     let mut lines = Vec::new();
