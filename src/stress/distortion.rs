@@ -367,7 +367,7 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
             ]);
             pts.push((c.aspect, c.ub_error.abs().max(1e-17)));
             per.push(format!(
-                "{v}: aspect {:.1}, min angle {:.1} deg, rho off by {:.4} a (one cell {:.4} a), \
+                "{v}: aspect {:.1}, min angle {:.1} deg, rho off by {:.4} a (allowed {:.4} a, two cells), \
                  u_b {:+.2} %, collapse {:+.2} %",
                 c.aspect,
                 c.min_angle,
