@@ -1,7 +1,7 @@
-//! Sweep 3: mesh distortion. (a) The Lame cylinder with its radial cells graded (last / first
-//! cell = 1 ... 50, cells thin at the bore and long in the wall), (b) with the radial cells
-//! refined at a fixed 4 angular cells (elements up to ~100 : 1), both T6 and crossed T3; error
-//! against Lame's exact displacement. (c) The patch test (`patch-block`) with both axes graded
+//! Sweep 3: mesh distortion. (a) The Lame cylinder with its radial cells graded (first / last
+//! cell = 1 ... 50: radially thin cells at the outer surface, long ones at the bore), (b) with
+//! the radial cells refined at a fixed 4 angular cells (elements up to ~100 : 1), both T6 and
+//! crossed T3; error against Lame's exact displacement. (c) The patch test (`patch-block`) with both axes graded
 //! in opposite senses (ratio up to 1000): any mesh must carry the uniform stress exactly, so its
 //! deviation measures only rounding and conditioning. (d) The Hill cylinder (plastic, to
 //! collapse) with its radial cells graded up to 50 and (e) with its elements skewed by a map that
@@ -253,52 +253,50 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
     let mut all_ok = true;
     let mut notes = Vec::new();
     for (pc, (pat, label)) in pats.iter().enumerate() {
-        let mut pts = Vec::new();
-        let mut first_last = Vec::new();
-        for &g in gradings {
-            let (asp, e, ok, eq) = lame_case(&lame, graded(0.1, 0.2, 8, 1.0 / g), 16, *pat)?;
-            all_ok &= ok;
-            table.push(&[0.0, pc as f64, g, asp, e, eq, f64::from(u8::from(ok))]);
-            pts.push((asp, e));
-            first_last.push((g, asp, e));
+        let studies = [
+            (
+                gradings
+                    .iter()
+                    .map(|&g| (g, graded(0.1, 0.2, 8, 1.0 / g), 16))
+                    .collect::<Vec<_>>(),
+                "radial grading 1..50 (thin cells at the outer surface)",
+            ),
+            (
+                radial
+                    .iter()
+                    .map(|&nr| (nr as f64, Axis::uniform(0.1, 0.2, nr), 4))
+                    .collect(),
+                "n_r x 4 cells (thin in r)",
+            ),
+        ];
+        for (code, (cases, what)) in studies.into_iter().enumerate() {
+            let mut pts = Vec::new();
+            for (param, axis, angular) in cases.iter().cloned() {
+                let (asp, e, ok, eq) = lame_case(&lame, axis, angular, *pat)?;
+                all_ok &= ok;
+                table.push(&[
+                    code as f64,
+                    pc as f64,
+                    param,
+                    asp,
+                    e,
+                    eq,
+                    f64::from(u8::from(ok)),
+                ]);
+                pts.push((param, asp, e));
+            }
+            let (f, l) = (pts[0], pts[pts.len() - 1]);
+            notes.push(format!(
+                "Lame {label} {what}: parameter {} -> {}: aspect {:.1} -> {:.1}, L2 error \
+                 {:.2e} -> {:.2e}",
+                f.0, l.0, f.1, l.1, f.2, l.2
+            ));
+            series.push(Series {
+                label: format!("Lame, {what}, {label}"),
+                points: pts.iter().map(|p| (p.1, p.2)).collect(),
+                style: SeriesStyle::LineMarkers,
+            });
         }
-        series.push(Series {
-            label: format!("Lame, radial grading 1..50, {label}"),
-            points: pts,
-            style: SeriesStyle::LineMarkers,
-        });
-        let (f, l) = (first_last[0], first_last[first_last.len() - 1]);
-        notes.push(format!(
-            "Lame {label} graded 8 x 16: aspect {:.1} -> {:.1} (grading {}), L2 error {:.2e} -> {:.2e}",
-            f.1, l.1, l.0, f.2, l.2
-        ));
-        let mut pts = Vec::new();
-        let mut fl = Vec::new();
-        for &nr in radial {
-            let (asp, e, ok, eq) = lame_case(&lame, Axis::uniform(0.1, 0.2, nr), 4, *pat)?;
-            all_ok &= ok;
-            table.push(&[
-                1.0,
-                pc as f64,
-                nr as f64,
-                asp,
-                e,
-                eq,
-                f64::from(u8::from(ok)),
-            ]);
-            pts.push((asp, e));
-            fl.push((nr, asp, e));
-        }
-        series.push(Series {
-            label: format!("Lame, n_r x 4 cells (thin in r), {label}"),
-            points: pts,
-            style: SeriesStyle::LineMarkers,
-        });
-        let (f, l) = (fl[0], fl[fl.len() - 1]);
-        notes.push(format!(
-            "Lame {label} n_r x 4 (n_r = {} .. {}): aspect {:.1} -> {:.1}, L2 error {:.2e} -> {:.2e}",
-            f.0, l.0, f.1, l.1, f.2, l.2
-        ));
     }
     let mut patch_ok = true;
     for (pc, pat) in [Pattern::Diagonal, Pattern::Crossed, Pattern::Quadratic]
@@ -393,7 +391,7 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
         series.push(Series {
             label: format!("{what}: |u_b / Hill - 1|"),
             points: pts,
-            style: SeriesStyle::LineMarkers,
+            style: SeriesStyle::Dashed,
         });
     }
     let figure = Figure {
@@ -414,7 +412,7 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
          elastic ring that depends on the plastic zone's extent squared, is measured against \
          the benchmark's 1 %, not asserted: {}; on this coarse 8 x 6 mesh, skewed elements \
          degrade it first, while the limit-state measures hold. Study codes: \
-         0 = Lame graded (parameter = last/first cell ratio), 1 = Lame n_r x 4 cells \
+         0 = Lame graded (parameter = first/last cell ratio), 1 = Lame n_r x 4 cells \
          (parameter = n_r), 2 = patch test graded (parameter = ratio), 3 = Hill graded \
          (parameter = last/first radial cell), 4 = Hill skewed (parameter = amplitude in \
          degrees); error = |u_b / Hill - 1| for the Hill studies; equilibrium 0 = not \
