@@ -9,7 +9,7 @@
 //! Total conditions (the contact opening) use z = dl + shift, so the LCP solved is
 //! w = (r - M shift) + M z.
 
-use crate::assembly::{dot_free, Conditions, Stiffness};
+use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
 use crate::lcp::{
     restart_on_ray, solve_lemke_warm, Lcp, LcpSolution, LcpStatus, LemkeSettings, RayReport,
 };
@@ -43,7 +43,59 @@ pub struct LcpStrategy<'a> {
     pub restarts: usize,
 }
 
-/// Forms M and r for the conditions `incl` (eq. 57-60), solves the LCP with Lemke (eq. 61-62),
+/// The columns K^-1 Phi_c of conditions c (free dofs), kept across the passes and increments of
+/// an analysis: K is factored once, and a yield plane's Phi column does not change between
+/// increments. A column is reused only while the condition's Phi column is exactly the one it was
+/// solved for, so a changed gradient (another plane, another contact geometry) is solved again.
+#[derive(Debug, Clone, Default)]
+pub struct ColumnCache {
+    /// Per condition index: the Phi column the stored solve belongs to, and K^-1 Phi_c (empty: none).
+    phi: Vec<SparseVec>,
+    x: Vec<Vec<f64>>,
+}
+
+impl ColumnCache {
+    /// Forgets every column.
+    pub fn clear(&mut self) {
+        self.phi.clear();
+        self.x.clear();
+    }
+
+    /// Makes K^-1 Phi_c available for every c in `incl`: the missing or changed ones are solved
+    /// as one block of right-hand sides.
+    fn prepare(&mut self, stiff: &Stiffness, cs: &Conditions, incl: &[usize]) {
+        let nc = cs.len();
+        if self.x.len() < nc {
+            self.x.resize(nc, Vec::new());
+            self.phi.resize(nc, Vec::new());
+        }
+        let missing: Vec<usize> = incl
+            .iter()
+            .copied()
+            .filter(|&c| self.x[c].is_empty() || self.phi[c] != cs.phi[c])
+            .collect();
+        if missing.is_empty() {
+            return;
+        }
+        let map = &stiff.map;
+        let mut x = Mat::<f64>::zeros(map.nfree, missing.len());
+        for (j, &c) in missing.iter().enumerate() {
+            for &(g, v) in &cs.phi[c] {
+                if let Some(f) = map.free[g] {
+                    x[(f, j)] += v;
+                }
+            }
+        }
+        stiff.solve_in_place(&mut x);
+        for (j, &c) in missing.iter().enumerate() {
+            self.x[c] = x.col_as_slice(j).to_vec();
+            self.phi[c] = cs.phi[c].clone();
+        }
+    }
+}
+
+/// Forms M and r for the conditions `incl` (eq. 57-60) with the columns K^-1 Phi of `cache`,
+/// solves the LCP with Lemke (eq. 61-62),
 /// warm-started from the guessed active set `guess` (one flag per included condition; all
 /// `false` is the cold start) or, with `strategy.predictor_iterations > 0`, from the active set that a
 /// primal-dual active-set iteration predicts from that guess (the answer is always Lemke's),
@@ -56,33 +108,43 @@ pub fn solve_increment(
     incl: &[usize],
     guess: &[bool],
     strategy: LcpStrategy,
+    cache: &mut ColumnCache,
 ) -> ReducedSolution {
     let settings = strategy.lemke;
     let map = &stiff.map;
-    let n = map.nfree;
     let k = incl.len();
     let u0 = stiff.solve(q);
-    // X = K^-1 Phi_incl, one block solve.
-    let mut x = Mat::<f64>::zeros(n, k);
-    for (j, &c) in incl.iter().enumerate() {
-        for &(g, v) in &cs.phi[c] {
-            if let Some(f) = map.free[g] {
-                x[(f, j)] += v;
+    cache.prepare(stiff, cs, incl);
+    // M = U - C X column by column, with C's rows on the free dofs.
+    let c_free: Vec<Vec<(usize, f64)>> = incl
+        .iter()
+        .map(|&c| {
+            cs.c[c]
+                .iter()
+                .filter_map(|&(g, v)| map.free[g].map(|f| (f, v)))
+                .collect()
+        })
+        .collect();
+    let mut m = Mat::<f64>::zeros(k, k);
+    for (j, &cj) in incl.iter().enumerate() {
+        let xj = &cache.x[cj];
+        for (mij, row) in m.col_as_slice_mut(j).iter_mut().zip(&c_free) {
+            *mij = -row.iter().map(|&(f, v)| v * xj[f]).sum::<f64>();
+        }
+    }
+    let block_of = cs.block_index();
+    let mut position = vec![usize::MAX; cs.len()];
+    for (i, &c) in incl.iter().enumerate() {
+        position[c] = i;
+    }
+    for (i, &ci) in incl.iter().enumerate() {
+        let b = &cs.blocks[block_of[ci]];
+        for cj in b.start..b.start + b.len {
+            if position[cj] != usize::MAX {
+                m[(i, position[cj])] += cs.u_entry(&block_of, ci, cj);
             }
         }
     }
-    if k > 0 {
-        stiff.solve_in_place(&mut x);
-    }
-    let block_of = cs.block_index();
-    let m = Mat::from_fn(k, k, |i, j| {
-        let row = &cs.c[incl[i]];
-        let cx: f64 = row
-            .iter()
-            .filter_map(|&(g, v)| map.free[g].map(|f| v * x[(f, j)]))
-            .sum();
-        cs.u_entry(&block_of, incl[i], incl[j]) - cx
-    });
     let r: Vec<f64> = incl
         .iter()
         .map(|&c| cs.d[c] - dot_free(&cs.c[c], map, &u0))
@@ -105,10 +167,10 @@ pub fn solve_increment(
         vec![0.0; k]
     };
     let mut du = u0;
-    for (j, &l) in dl.iter().enumerate() {
+    for (&l, &c) in dl.iter().zip(incl) {
         if l != 0.0 {
-            for (f, d) in du.iter_mut().enumerate() {
-                *d += x[(f, j)] * l;
+            for (d, x) in du.iter_mut().zip(&cache.x[c]) {
+                *d += x * l;
             }
         }
     }

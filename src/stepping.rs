@@ -6,7 +6,7 @@
 use crate::assembly::{dot_free, Conditions, DofMap, Stiffness, StiffnessError};
 use crate::lcp::{LcpStatus, LemkeSettings};
 use crate::model::Model;
-use crate::reduction::{solve_increment, LcpStrategy};
+use crate::reduction::{solve_increment, ColumnCache, LcpStrategy};
 use nalgebra::DVector;
 use serde::Serialize;
 
@@ -21,6 +21,9 @@ pub struct SolverSettings {
     pub screening: bool,
     /// Warm-start Lemke from the active set of the last increment (open contacts included).
     pub warm_start: bool,
+    /// Keep the columns K^-1 Phi of the conditions across passes and increments
+    /// ([`ColumnCache`]); `false` solves them again in every increment, as the paper does.
+    pub cache_columns: bool,
     /// Primal-dual active-set iterations that refine that guess before Lemke starts from it
     /// (0: off, the default: when its set makes the warm start fail, the cold fallback can end
     /// on a numerically false ray on large footing LCPs). Only a predictor: Lemke still solves
@@ -52,6 +55,7 @@ impl Default for SolverSettings {
             lemke: LemkeSettings::default(),
             screening: true,
             warm_start: true,
+            cache_columns: true,
             predictor_iterations: 0,
             screen_per_block: 1,
             max_passes: 50,
@@ -155,6 +159,7 @@ pub struct Analysis {
     /// One record per increment.
     pub history: Vec<StepRecord>,
     active: Vec<bool>,
+    columns: ColumnCache,
 }
 
 impl Analysis {
@@ -171,6 +176,7 @@ impl Analysis {
             factor: 0.0,
             history: Vec::new(),
             active: Vec::new(),
+            columns: ColumnCache::default(),
         })
     }
 
@@ -264,6 +270,9 @@ impl Analysis {
             }
             add_most_violated(&cs, &margin, settings.screen_per_block, 0.0, &mut included);
         }
+        if !settings.cache_columns {
+            self.columns.clear();
+        }
         let mut pivots = 0;
         let mut restarts = 0;
         let mut passes = 0;
@@ -291,6 +300,7 @@ impl Analysis {
                     },
                     restarts: settings.covering_restarts,
                 },
+                &mut self.columns,
             );
             each_lcp(passes, &sol.problem, &sol.lcp);
             pivots += sol.lcp.pivots;
@@ -334,6 +344,7 @@ impl Analysis {
             // Feasibility of every condition: v = d - C du + U dl.
             let mut worst = f64::INFINITY;
             let mut margin = vec![f64::INFINITY; nc];
+            let du_max = sol.du.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             for (i, row) in cs.c.iter().enumerate() {
                 let cdu = dot_free(row, map, &sol.du);
                 let b = &cs.blocks[block_of[i]];
@@ -342,8 +353,7 @@ impl Analysis {
                     .sum();
                 let v = cs.d[i] - cdu + udl;
                 let scale = cs.d[i].abs()
-                    + row.iter().map(|(_, c)| c.abs()).sum::<f64>()
-                        * sol.du.iter().fold(0.0f64, |a, x| a.max(x.abs()))
+                    + row.iter().map(|(_, c)| c.abs()).sum::<f64>() * du_max
                     + udl.abs()
                     + f64::MIN_POSITIVE;
                 worst = worst.min(v / scale);

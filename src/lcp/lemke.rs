@@ -15,10 +15,12 @@
 //! positive entry (a secondary ray, `RayTermination`).
 //!
 //! # Implementation
-//! * Revised form with an explicit dense inverse: `binv = B^-1` (m x m, row-major) and
-//!   `b = B^-1 q` are updated by one Gauss-Jordan step per pivot (O(m^2), no allocation); the
-//!   entering column `B^-1 A_e` is formed from the ORIGINAL M each time (O(m^2)). Since the start
-//!   basis is the identity, `binv` is also exactly what the lexicographic rule needs.
+//! * Revised form with an explicit inverse `B^-1` ([`Inverse`]) and `b = B^-1 q`, updated by one
+//!   Gauss-Jordan step per pivot (no allocation but a new stored column). Column c of B^-1 is a
+//!   unit vector while w_c is basic, so only the columns of the nonbasic w's (one per basic z and
+//!   z0) are stored: a pivot and an entering column `B^-1 A_e` (from the ORIGINAL M) cost
+//!   O(m s) for s stored columns, not O(m^2). Since the start basis is the identity, B^-1 is also
+//!   exactly what the lexicographic rule needs.
 //! * Lexicographic ratio test (degeneracy resolution, which also excludes cycling): among the rows
 //!   that block the entering variable, the leaving row is the lexicographic minimum of
 //!   `(b_i, binv_i,:) / col_i`. The rows of `binv` are linearly independent, so the minimum is
@@ -82,18 +84,166 @@ impl LemkeSettings {
     }
 }
 
-/// Column-major copy of M and the scratch vectors of one solve (allocated once).
+/// Marks a unit column of B^-1 (no slot) and a free slot.
+const UNIT: usize = usize::MAX;
+
+/// B^-1 in structured form.
+///
+/// Column c of B^-1 (c an original row of the LCP) is the unit vector e_r while w_c is basic in
+/// row r: the start basis is the identity (or, warm, has unit columns for the unguessed rows),
+/// and a Gauss-Jordan step on row r' != r leaves e_r unchanged. Only the other columns, those of
+/// the nonbasic w's (one per basic z, plus one for z0), are stored densely, one "slot" each. Every
+/// product with B^-1 and every pivot therefore costs O(m s) for s stored columns instead of
+/// O(m^2): on the footing LCPs s is about half of m.
+struct Inverse {
+    n: usize,
+    /// Slot k holds column `slot_col[k]` of B^-1 in `g[k n..(k + 1) n]` (UNIT: the slot is free).
+    g: Vec<f64>,
+    slot_col: Vec<usize>,
+    /// Slot of each column of B^-1, UNIT for a unit column.
+    slot: Vec<usize>,
+    free: Vec<usize>,
+    /// Variable in each basis row: i < n is w_i, n + j is z_j, 2n is z0.
+    basis: Vec<usize>,
+}
+
+impl Inverse {
+    /// The inverse of the start basis {w} (B = I).
+    fn identity(n: usize) -> Self {
+        Inverse {
+            n,
+            g: Vec::new(),
+            slot_col: Vec::new(),
+            slot: vec![UNIT; n],
+            free: Vec::new(),
+            basis: (0..n).collect(),
+        }
+    }
+
+    /// Stores column c of B^-1 in a slot (zero-filled) and returns the slot.
+    fn alloc(&mut self, c: usize) -> usize {
+        let n = self.n;
+        let k = match self.free.pop() {
+            Some(k) => {
+                self.g[k * n..(k + 1) * n].fill(0.0);
+                self.slot_col[k] = c;
+                k
+            }
+            None => {
+                self.g.resize(self.g.len() + n, 0.0);
+                self.slot_col.push(c);
+                self.slot_col.len() - 1
+            }
+        };
+        self.slot[c] = k;
+        k
+    }
+
+    /// Column c of B^-1 becomes a unit column again.
+    fn release(&mut self, c: usize) {
+        let k = self.slot[c];
+        self.slot_col[k] = UNIT;
+        self.free.push(k);
+        self.slot[c] = UNIT;
+    }
+
+    /// The stored columns: (column index, values).
+    fn columns(&self) -> impl Iterator<Item = (usize, &[f64])> {
+        self.slot_col
+            .iter()
+            .zip(self.g.chunks_exact(self.n.max(1)))
+            .filter(|(&c, _)| c != UNIT)
+            .map(|(&c, g)| (c, g))
+    }
+
+    /// (B^-1)_ic.
+    fn entry(&self, i: usize, c: usize) -> f64 {
+        match self.slot[c] {
+            UNIT => f64::from(u8::from(self.basis[i] == c)),
+            k => self.g[k * self.n + i],
+        }
+    }
+
+    /// sum_k |(B^-1)_ik| |v_k|.
+    fn row_abs_dot(&self, i: usize, v: &[f64]) -> f64 {
+        let unit = self.basis.get(i).filter(|&&c| c < self.n).map_or(0.0, |&c| v[c].abs());
+        self.columns().fold(unit, |a, (c, g)| a + (g[i] * v[c]).abs())
+    }
+
+    /// out = B^-1 v and rownorm_i = max_k |(B^-1)_ik|, one pass over the stored columns.
+    fn apply(&self, v: &[f64], out: &mut [f64], rownorm: &mut [f64]) {
+        let n = self.n;
+        for i in 0..n {
+            let c = self.basis[i];
+            (out[i], rownorm[i]) = if c < n { (v[c], 1.0) } else { (0.0, 0.0) };
+        }
+        for (c, g) in self.columns() {
+            let f = v[c];
+            for ((o, r), x) in out.iter_mut().zip(rownorm.iter_mut()).zip(g) {
+                *o += f * x;
+                *r = r.max(x.abs());
+            }
+        }
+    }
+
+    /// Gauss-Jordan step on row r for the entering variable e with entering column `col`
+    /// (= B^-1 A_e), on B^-1 and on the basic values b. Returns false on a zero or non-finite
+    /// pivot or a non-finite value.
+    fn pivot(&mut self, r: usize, e: usize, col: &[f64], b: &mut [f64]) -> bool {
+        let n = self.n;
+        let p = col[r];
+        if !p.is_finite() || p == 0.0 {
+            return false;
+        }
+        let inv = 1.0 / p;
+        // An entering w_e makes column e the unit column of row r: its slot is freed, not updated.
+        let entering = if e < n { self.slot[e] } else { UNIT };
+        for (k, g) in self.g.chunks_exact_mut(n).enumerate() {
+            if self.slot_col[k] == UNIT || k == entering {
+                continue;
+            }
+            let v = g[r] * inv;
+            if v != 0.0 {
+                for (x, c) in g.iter_mut().zip(col) {
+                    *x -= c * v;
+                }
+            }
+            g[r] = v;
+        }
+        let leaving = self.basis[r];
+        if leaving < n {
+            // Column `leaving` was e_r: it becomes e_r / p - (col - p e_r) / p.
+            let k = self.alloc(leaving);
+            let g = &mut self.g[k * n..(k + 1) * n];
+            for (x, c) in g.iter_mut().zip(col) {
+                *x = -c * inv;
+            }
+            g[r] = inv;
+        }
+        if e < n {
+            self.release(e);
+        }
+        b[r] *= inv;
+        let br = b[r];
+        for (i, (bi, c)) in b.iter_mut().zip(col).enumerate() {
+            if i != r {
+                *bi -= c * br;
+            }
+        }
+        self.basis[r] = e;
+        b.iter().all(|x| x.is_finite())
+    }
+}
+
+/// Column-major copy of M, B^-1 and the scratch vectors of one solve (allocated once).
 struct Work {
     n: usize,
     /// M column-major: M[(i, j)] = mcol[j * n + i].
     mcol: Vec<f64>,
     d: Vec<f64>,
-    /// B^-1, row-major.
-    binv: Vec<f64>,
+    inv: Inverse,
     /// B^-1 q.
     b: Vec<f64>,
-    /// Variable in each basis row: i < n is w_i, n + j is z_j, 2n is z0.
-    basis: Vec<usize>,
     /// Entering column B^-1 A_e and its rounding scale max_k |binv_ik| |A_e|_1.
     col: Vec<f64>,
     col_scale: Vec<f64>,
@@ -104,41 +254,6 @@ struct Work {
     rownorm: Vec<f64>,
 }
 
-/// (sum_k x_k y_k, max_k |x_k|) with four independent accumulators (vectorizable).
-fn dot_and_max(x: &[f64], y: &[f64]) -> (f64, f64) {
-    let mut s = [0.0f64; 4];
-    let mut m = [0.0f64; 4];
-    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
-    let (xr, yr) = (xc.remainder(), yc.remainder());
-    for (a, b) in xc.zip(yc) {
-        for l in 0..4 {
-            s[l] += a[l] * b[l];
-            m[l] = m[l].max(a[l].abs());
-        }
-    }
-    let mut sum = (s[0] + s[1]) + (s[2] + s[3]);
-    let mut mx = m[0].max(m[1]).max(m[2].max(m[3]));
-    for (a, b) in xr.iter().zip(yr) {
-        sum += a * b;
-        mx = mx.max(a.abs());
-    }
-    (sum, mx)
-}
-
-/// max_k |x_k| (vectorizable).
-fn max_abs(x: &[f64]) -> f64 {
-    let mut m = [0.0f64; 4];
-    let xc = x.chunks_exact(4);
-    let xr = xc.remainder();
-    for a in xc {
-        for l in 0..4 {
-            m[l] = m[l].max(a[l].abs());
-        }
-    }
-    xr.iter()
-        .fold(m[0].max(m[1]).max(m[2].max(m[3])), |a, x| a.max(x.abs()))
-}
-
 impl Work {
     /// Fills `col` with B^-1 A_e for variable `e`, where A = [I, -M, -d], and `col_scale` with the
     /// rounding scale of each entry, `max_k |binv_ik| * |A_e|_1`. This bounds the dot product's own
@@ -147,12 +262,11 @@ impl Work {
     fn entering_column(&mut self, e: usize) {
         let n = self.n;
         if e < n {
-            for i in 0..n {
-                let row = &self.binv[i * n..(i + 1) * n];
-                self.col[i] = row[e];
-                self.rownorm[i] = max_abs(row);
-                self.col_scale[i] = self.rownorm[i];
-            }
+            // Column e of B^-1 (w_e is nonbasic, so the column is stored).
+            let mut unit = vec![0.0; n];
+            unit[e] = 1.0;
+            self.inv.apply(&unit, &mut self.col, &mut self.rownorm);
+            self.col_scale.copy_from_slice(&self.rownorm);
             return;
         }
         let a: &[f64] = if e < 2 * n {
@@ -161,54 +275,24 @@ impl Work {
             &self.d
         };
         let a_norm: f64 = a.iter().map(|x| x.abs()).sum();
-        for i in 0..n {
-            let (s, mx) = dot_and_max(&self.binv[i * n..(i + 1) * n], a);
-            self.col[i] = -s;
-            self.rownorm[i] = mx;
-            self.col_scale[i] = mx * a_norm;
+        self.inv.apply(a, &mut self.col, &mut self.rownorm);
+        for ((c, s), r) in self.col.iter_mut().zip(&mut self.col_scale).zip(&self.rownorm) {
+            *c = -*c;
+            *s = r * a_norm;
         }
     }
 
     /// Gauss-Jordan step on row r with the current entering column. Returns false on a
     /// non-finite pivot.
     fn pivot(&mut self, r: usize, e: usize) -> bool {
-        let n = self.n;
-        let p = self.col[r];
-        if !p.is_finite() || p == 0.0 {
-            return false;
-        }
-        let inv = 1.0 / p;
-        for x in &mut self.binv[r * n..(r + 1) * n] {
-            *x *= inv;
-        }
-        self.b[r] *= inv;
-        let (br, prow) = (self.b[r], r * n);
-        for i in 0..n {
-            let f = self.col[i];
-            if i == r || f == 0.0 {
-                continue;
-            }
-            self.b[i] -= f * br;
-            // Split borrows: row i and row r are disjoint.
-            let (lo, hi) = self.binv.split_at_mut(i.max(r) * n);
-            let (row_i, row_r) = if i < r {
-                (&mut lo[i * n..(i + 1) * n], &hi[..n])
-            } else {
-                (&mut hi[..n], &lo[prow..prow + n])
-            };
-            for (x, y) in row_i.iter_mut().zip(row_r) {
-                *x -= f * y;
-            }
-        }
-        self.basis[r] = e;
-        self.b.iter().all(|x| x.is_finite())
+        self.inv.pivot(r, e, &self.col, &mut self.b)
     }
 
     /// Basic values of z (z0 ignored).
     fn z(&self) -> Vec<f64> {
         let n = self.n;
         let mut z = vec![0.0; n];
-        for (r, &v) in self.basis.iter().enumerate() {
+        for (r, &v) in self.inv.basis.iter().enumerate() {
             if (n..2 * n).contains(&v) {
                 z[v - n] = self.b[r];
             }
@@ -222,9 +306,10 @@ impl Work {
         let n = self.n;
         let mut res = vec![0.0; n];
         let mut delta = vec![0.0; n];
+        let mut scratch = vec![0.0; n];
         let residual = |w: &Work, res: &mut [f64]| -> f64 {
             res.copy_from_slice(q);
-            for (r, &v) in w.basis.iter().enumerate() {
+            for (r, &v) in w.inv.basis.iter().enumerate() {
                 let x = w.b[r];
                 if v < n {
                     res[v] -= x;
@@ -246,10 +331,7 @@ impl Work {
             if norm == 0.0 || !norm.is_finite() {
                 return;
             }
-            for (i, di) in delta.iter_mut().enumerate() {
-                let row = &self.binv[i * n..(i + 1) * n];
-                *di = row.iter().zip(&res).map(|(a, b)| a * b).sum();
-            }
+            self.inv.apply(&res, &mut delta, &mut scratch);
             let old = self.b.clone();
             for (bi, di) in self.b.iter_mut().zip(&delta) {
                 *bi += di;
@@ -274,11 +356,12 @@ impl Work {
 /// that row: `bs_i + |theta| cs_i` at level 0, with `bs_i = sum_k |binv_ik| |q_k|` (the terms that
 /// make up b_i) and `cs_i = max_k |binv_ik| |A_e|_1` (that of col_i); `max_k |binv_ik| + |theta| cs_i`
 /// at the other levels. Each scale carries the units of row i's basic variable, so the test is
-/// invariant under any scaling of (M, q) or of individual variables.
+/// invariant under any scaling of (M, q) or of individual variables. A unit column e_r of B^-1
+/// (w basic in row r) removes row r if it is a candidate and changes nothing else: the others
+/// tie at theta = 0.
 #[allow(clippy::too_many_arguments)]
 fn lexmin(
-    n: usize,
-    binv: &[f64],
+    inv: &Inverse,
     b: &[f64],
     q: &[f64],
     col: &[f64],
@@ -288,16 +371,21 @@ fn lexmin(
     cand2: &mut Vec<usize>,
 ) -> usize {
     debug_assert!(!cand.is_empty());
+    let n = inv.n;
     let q_l1: f64 = q.iter().map(|x| x.abs()).sum();
     for level in 0..=n {
         if cand.len() == 1 {
             return cand[0];
         }
+        if level > 0 && inv.slot[level - 1] == UNIT {
+            cand.retain(|&i| inv.basis[i] != level - 1);
+            continue;
+        }
         let val = |i: usize| {
             if level == 0 {
                 b[i]
             } else {
-                binv[i * n + level - 1]
+                inv.entry(i, level - 1)
             }
         };
         let theta = cand
@@ -311,14 +399,8 @@ fn lexmin(
             let tied = if level == 0 {
                 // max_k |binv_ik| |q|_1 bounds sum_k |binv_ik q_k|: the O(m) exact scale is only
                 // computed for the rows that pass the cheap bound.
-                slack <= TIE_TOLERANCE * (rownorm[i] * q_l1 + step) && {
-                    let bs: f64 = binv[i * n..(i + 1) * n]
-                        .iter()
-                        .zip(q)
-                        .map(|(x, y)| (x * y).abs())
-                        .sum();
-                    slack <= TIE_TOLERANCE * (bs + step)
-                }
+                slack <= TIE_TOLERANCE * (rownorm[i] * q_l1 + step)
+                    && slack <= TIE_TOLERANCE * (inv.row_abs_dot(i, q) + step)
             } else {
                 slack <= TIE_TOLERANCE * (rownorm[i] + step)
             };
@@ -342,7 +424,6 @@ fn lexmin(
     }
     best
 }
-
 fn finish(lcp: &Lcp, z: Vec<f64>, status: LcpStatus, pivots: usize) -> LcpSolution {
     let w = certificate::recompute_w(lcp, &z);
     let cert = Certificate::compute(lcp, &z, &w);
@@ -405,17 +486,12 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
             mcol[j * n + i] = lcp.m[(i, j)];
         }
     }
-    let mut binv = vec![0.0; n * n];
-    for i in 0..n {
-        binv[i * n + i] = 1.0;
-    }
     let mut wk = Work {
         n,
         mcol,
         d,
-        binv,
+        inv: Inverse::identity(n),
         b: lcp.q.clone(),
-        basis: (0..n).collect(),
         col: vec![0.0; n],
         col_scale: vec![0.0; n],
         cand: Vec::with_capacity(n),
@@ -437,8 +513,7 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
     wk.col.copy_from_slice(&wk.d);
     wk.col_scale.copy_from_slice(&wk.d);
     let r = lexmin(
-        n,
-        &wk.binv,
+        &wk.inv,
         &lcp.q,
         &lcp.q,
         &wk.col,
@@ -494,8 +569,7 @@ fn complementary_pivots(
         // If z0 is among the blocking rows with the minimal ratio, the lexicographic rule picks
         // whichever row is the unique minimum; z0 leaving ends the method.
         let r = lexmin(
-            n,
-            &wk.binv,
+            &wk.inv,
             &wk.b,
             &lcp.q,
             &wk.col,
@@ -504,7 +578,7 @@ fn complementary_pivots(
             &mut wk.cand,
             &mut wk.cand2,
         );
-        let left = wk.basis[r];
+        let left = wk.inv.basis[r];
         if !wk.pivot(r, entering) {
             return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, pivots + 1);
         }
@@ -647,16 +721,19 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
     let rest: Vec<usize> = (0..n).filter(|&i| in_g[i] == usize::MAX).collect();
     let mng = faer::Mat::from_fn(rest.len(), k, |a, b| lcp.m[(rest[a], g[b])]);
     let prod_ng = &mng * &inv;
-    let mut binv = vec![0.0; n * n];
-    for (a, &i) in g.iter().enumerate() {
-        for (b, &j) in g.iter().enumerate() {
-            binv[i * n + j] = -inv[(a, b)];
-        }
+    // B^-1 has the stored columns G: [-M_GG^-1; -M_NG M_GG^-1] in the rows (G, N).
+    let mut binv = Inverse::identity(n);
+    for &i in g {
+        binv.basis[i] = n + i;
     }
-    for (a, &i) in rest.iter().enumerate() {
-        binv[i * n + i] = 1.0;
-        for (b, &j) in g.iter().enumerate() {
-            binv[i * n + j] = -prod_ng[(a, b)];
+    for (b, &j) in g.iter().enumerate() {
+        let k = binv.alloc(j);
+        let col = &mut binv.g[k * n..(k + 1) * n];
+        for (a, &i) in g.iter().enumerate() {
+            col[i] = -inv[(a, b)];
+        }
+        for (a, &i) in rest.iter().enumerate() {
+            col[i] = -prod_ng[(a, b)];
         }
     }
     let mut mcol = vec![0.0; n * n];
@@ -676,26 +753,14 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
             d[i] += 1.0;
         }
     }
-    let b: Vec<f64> = (0..n)
-        .map(|i| {
-            binv[i * n..(i + 1) * n]
-                .iter()
-                .zip(&lcp.q)
-                .map(|(x, y)| x * y)
-                .sum()
-        })
-        .collect();
-    let basis: Vec<usize> = (0..n)
-        .map(|i| if in_g[i] != usize::MAX { n + i } else { i })
-        .collect();
-    let rownorm = (0..n).map(|i| max_abs(&binv[i * n..(i + 1) * n])).collect();
+    let (mut b, mut rownorm) = (vec![0.0; n], vec![0.0; n]);
+    binv.apply(&lcp.q, &mut b, &mut rownorm);
     let mut wk = Work {
         n,
         mcol,
         d,
-        binv,
+        inv: binv,
         b,
-        basis,
         col: vec![0.0; n],
         col_scale: vec![0.0; n],
         cand: Vec::with_capacity(n),
@@ -720,8 +785,7 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
     wk.cand.clear();
     wk.cand.extend(0..n);
     let r = lexmin(
-        n,
-        &wk.binv,
+        &wk.inv,
         &wk.b,
         &lcp.q,
         &pos,
@@ -730,7 +794,7 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
         &mut wk.cand,
         &mut wk.cand2,
     );
-    let left = wk.basis[r];
+    let left = wk.inv.basis[r];
     if !wk.pivot(r, z0) {
         return None;
     }
@@ -817,10 +881,7 @@ mod tests {
     #[test]
     fn lexmin_initial_tie_picks_last_row() {
         let n = 3;
-        let mut binv = vec![0.0; 9];
-        for i in 0..n {
-            binv[i * n + i] = 1.0;
-        }
+        let binv = Inverse::identity(n);
         let one = [1.0; 3];
         for (q, expect) in [
             ([-1.0, -1.0, -1.0], 2),
@@ -828,7 +889,7 @@ mod tests {
             ([-3.0, -1.0, -3.0], 2),
         ] {
             let (mut c, mut c2) = ((0..n).collect(), Vec::new());
-            let r = lexmin(n, &binv, &q, &q, &one, &one, &one, &mut c, &mut c2);
+            let r = lexmin(&binv, &q, &q, &one, &one, &one, &mut c, &mut c2);
             assert_eq!(r, expect, "q = {q:?}");
         }
     }

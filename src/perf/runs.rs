@@ -37,6 +37,7 @@ impl Variant {
             Variant::Paper => SolverSettings {
                 screening: false,
                 warm_start: false,
+                cache_columns: false,
                 ..SolverSettings::default()
             },
             Variant::Fast => SolverSettings::default(),
