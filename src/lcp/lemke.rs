@@ -187,50 +187,98 @@ impl Inverse {
     }
 
     /// Gauss-Jordan step on row r for the entering variable e with entering column `col`
-    /// (= B^-1 A_e), on B^-1 and on the basic values b. Returns false on a zero or non-finite
-    /// pivot or a non-finite value.
-    fn pivot(&mut self, r: usize, e: usize, col: &[f64], b: &mut [f64]) -> bool {
+    /// (= B^-1 A_e), on B^-1 and on the basic values b. With `next = Some((a, out, rownorm))` the
+    /// same sweep over the stored columns also forms `out = B'^-1 a` and the row norms of the new
+    /// inverse B'^-1 (what [`Inverse::apply`] would give after the step, in one pass over memory
+    /// instead of two). Returns false on a zero or non-finite pivot or a non-finite value.
+    fn pivot(
+        &mut self,
+        r: usize,
+        e: usize,
+        col: &[f64],
+        b: &mut [f64],
+        next: Option<(&[f64], &mut [f64], &mut [f64])>,
+    ) -> bool {
         let n = self.n;
         let p = col[r];
         if !p.is_finite() || p == 0.0 {
             return false;
         }
         let inv = 1.0 / p;
+        let leaving = self.basis[r];
+        self.basis[r] = e;
         // An entering w_e makes column e the unit column of row r: its slot is freed, not updated.
         let entering = if e < n { self.slot[e] } else { UNIT };
+        let mut next = next.map(|(a, out, rownorm)| {
+            for i in 0..n {
+                let c = self.basis[i];
+                (out[i], rownorm[i]) = if c < n { (a[c], 1.0) } else { (0.0, 0.0) };
+            }
+            (a, out, rownorm)
+        });
         for (k, g) in self.g.chunks_exact_mut(n).enumerate() {
-            if self.slot_col[k] == UNIT || k == entering {
+            let c = self.slot_col[k];
+            if c == UNIT || k == entering {
                 continue;
             }
             let v = g[r] * inv;
-            if v != 0.0 {
-                for (x, c) in g.iter_mut().zip(col) {
-                    *x -= c * v;
+            match next.as_mut() {
+                // One pass: update the column (row r apart: it becomes v) and add it to the
+                // next entering column.
+                Some((a, out, rownorm)) => {
+                    let f = a[c];
+                    for range in [0..r, r + 1..n] {
+                        for (((x, cv), o), rn) in g[range.clone()]
+                            .iter_mut()
+                            .zip(&col[range.clone()])
+                            .zip(&mut out[range.clone()])
+                            .zip(&mut rownorm[range])
+                        {
+                            *x -= cv * v;
+                            *o += f * *x;
+                            *rn = rn.max(x.abs());
+                        }
+                    }
+                    g[r] = v;
+                    out[r] += f * v;
+                    rownorm[r] = rownorm[r].max(v.abs());
+                }
+                None => {
+                    if v != 0.0 {
+                        for (x, cv) in g.iter_mut().zip(col) {
+                            *x -= cv * v;
+                        }
+                    }
+                    g[r] = v;
                 }
             }
-            g[r] = v;
         }
-        let leaving = self.basis[r];
         if leaving < n {
             // Column `leaving` was e_r: it becomes e_r / p - (col - p e_r) / p.
             let k = self.alloc(leaving);
             let g = &mut self.g[k * n..(k + 1) * n];
-            for (x, c) in g.iter_mut().zip(col) {
-                *x = -c * inv;
+            for (x, cv) in g.iter_mut().zip(col) {
+                *x = -cv * inv;
             }
             g[r] = inv;
+            if let Some((a, out, rownorm)) = next.as_mut() {
+                let f = a[leaving];
+                for ((o, rn), x) in out.iter_mut().zip(rownorm.iter_mut()).zip(g) {
+                    *o += f * *x;
+                    *rn = rn.max(x.abs());
+                }
+            }
         }
         if e < n {
             self.release(e);
         }
         b[r] *= inv;
         let br = b[r];
-        for (i, (bi, c)) in b.iter_mut().zip(col).enumerate() {
+        for (i, (bi, cv)) in b.iter_mut().zip(col).enumerate() {
             if i != r {
-                *bi -= c * br;
+                *bi -= cv * br;
             }
         }
-        self.basis[r] = e;
         b.iter().all(|x| x.is_finite())
     }
 }
@@ -247,6 +295,9 @@ struct Work {
     /// Entering column B^-1 A_e and its rounding scale max_k |binv_ik| |A_e|_1.
     col: Vec<f64>,
     col_scale: Vec<f64>,
+    /// The next entering column, formed during a pivot; a unit vector's scratch.
+    next_col: Vec<f64>,
+    unit: Vec<f64>,
     /// Candidate rows of the ratio test.
     cand: Vec<usize>,
     cand2: Vec<usize>,
@@ -255,37 +306,68 @@ struct Work {
 }
 
 impl Work {
+    /// The column a of A = [I, -M, -d] of variable e up to its sign: (a, sign) with A_e = sign a
+    /// (a = e_e for w_e, written into the scratch `unit`).
+    fn a_column<'a>(mcol: &'a [f64], d: &'a [f64], unit: &'a mut [f64], e: usize) -> (&'a [f64], f64) {
+        let n = d.len();
+        if e < n {
+            unit.fill(0.0);
+            unit[e] = 1.0;
+            (unit, 1.0)
+        } else if e < 2 * n {
+            (&mcol[(e - n) * n..(e - n + 1) * n], -1.0)
+        } else {
+            (d, -1.0)
+        }
+    }
+
     /// Fills `col` with B^-1 A_e for variable `e`, where A = [I, -M, -d], and `col_scale` with the
     /// rounding scale of each entry, `max_k |binv_ik| * |A_e|_1`. This bounds the dot product's own
     /// terms and also the effect of the (accumulated) errors of row i of B^-1 on it; an entry that
     /// is small against it is indistinguishable from zero.
     fn entering_column(&mut self, e: usize) {
-        let n = self.n;
-        if e < n {
-            // Column e of B^-1 (w_e is nonbasic, so the column is stored).
-            let mut unit = vec![0.0; n];
-            unit[e] = 1.0;
-            self.inv.apply(&unit, &mut self.col, &mut self.rownorm);
-            self.col_scale.copy_from_slice(&self.rownorm);
-            return;
-        }
-        let a: &[f64] = if e < 2 * n {
-            &self.mcol[(e - n) * n..(e - n + 1) * n]
-        } else {
-            &self.d
-        };
-        let a_norm: f64 = a.iter().map(|x| x.abs()).sum();
+        let (a, _) = Self::a_column(&self.mcol, &self.d, &mut self.unit, e);
         self.inv.apply(a, &mut self.col, &mut self.rownorm);
+        self.scale_column(e);
+    }
+
+    /// Applies the sign of A_e to `col` (= B^-1 a) and sets `col_scale` from `rownorm`.
+    fn scale_column(&mut self, e: usize) {
+        let (a, sign) = Self::a_column(&self.mcol, &self.d, &mut self.unit, e);
+        let a_norm: f64 = a.iter().map(|x| x.abs()).sum();
         for ((c, s), r) in self.col.iter_mut().zip(&mut self.col_scale).zip(&self.rownorm) {
-            *c = -*c;
+            *c *= sign;
             *s = r * a_norm;
         }
     }
 
-    /// Gauss-Jordan step on row r with the current entering column. Returns false on a
+    /// Gauss-Jordan step on row r with the current entering column. With `next`, the entering
+    /// column of that variable for the new basis is formed in the same sweep. Returns false on a
     /// non-finite pivot.
-    fn pivot(&mut self, r: usize, e: usize) -> bool {
-        self.inv.pivot(r, e, &self.col, &mut self.b)
+    fn pivot(&mut self, r: usize, e: usize, next: Option<usize>) -> bool {
+        let Work {
+            mcol,
+            d,
+            unit,
+            inv,
+            b,
+            col,
+            next_col,
+            rownorm,
+            ..
+        } = self;
+        let ok = match next {
+            Some(ne) => {
+                let (a, _) = Self::a_column(mcol, d, unit, ne);
+                inv.pivot(r, e, col, b, Some((a, next_col.as_mut_slice(), rownorm.as_mut_slice())))
+            }
+            None => inv.pivot(r, e, col, b, None),
+        };
+        if let (true, Some(ne)) = (ok, next) {
+            std::mem::swap(&mut self.col, &mut self.next_col);
+            self.scale_column(ne);
+        }
+        ok
     }
 
     /// Basic values of z (z0 ignored).
@@ -494,6 +576,8 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
         b: lcp.q.clone(),
         col: vec![0.0; n],
         col_scale: vec![0.0; n],
+        next_col: vec![0.0; n],
+        unit: vec![0.0; n],
         cand: Vec::with_capacity(n),
         cand2: Vec::with_capacity(n),
         rownorm: vec![1.0; n],
@@ -523,15 +607,25 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
         &mut wk.cand2,
     );
     wk.entering_column(z0); // col = -d
-    if !wk.pivot(r, z0) {
+    if !wk.pivot(r, z0, Some(complement(n, r))) {
         return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, 1);
     }
     complementary_pivots(&mut wk, lcp, settings, limit, r, 1)
 }
 
-/// The complementary pivots after z0 has entered in row `leaving_row` (its variable has left):
-/// the complement of the variable that left enters, until z0 leaves (`Solved`), nothing blocks
-/// (`RayTermination`), the limit is reached or a non-finite value appears.
+/// The complement of variable v (w_i <-> z_i; v is not z0).
+fn complement(n: usize, v: usize) -> usize {
+    if v < n {
+        v + n
+    } else {
+        v - n
+    }
+}
+
+/// The complementary pivots after z0 has entered and `leaving_var` has left, with the entering
+/// column of its complement already formed: the complement of the variable that left enters,
+/// until z0 leaves (`Solved`), nothing blocks (`RayTermination`), the limit is reached or a
+/// non-finite value appears.
 fn complementary_pivots(
     wk: &mut Work,
     lcp: &Lcp,
@@ -543,17 +637,11 @@ fn complementary_pivots(
     let n = wk.n;
     let z0 = 2 * n;
     let mut pivots = start_pivots;
-    let mut leaving = leaving_var;
+    let mut entering = complement(n, leaving_var);
     loop {
-        let entering = if leaving < n {
-            leaving + n
-        } else {
-            leaving - n
-        };
         if pivots >= limit {
             return finish(lcp, wk.z(), LcpStatus::PivotLimit, pivots);
         }
-        wk.entering_column(entering);
         if wk.col.iter().any(|x| !x.is_finite()) {
             return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, pivots);
         }
@@ -579,15 +667,18 @@ fn complementary_pivots(
             &mut wk.cand2,
         );
         let left = wk.inv.basis[r];
-        if !wk.pivot(r, entering) {
+        let next = (left != z0).then(|| complement(n, left));
+        if !wk.pivot(r, entering, next) {
             return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, pivots + 1);
         }
         pivots += 1;
-        if left == z0 {
-            wk.refine(&lcp.q, 3);
-            return finish(lcp, wk.z(), LcpStatus::Solved, pivots);
+        match next {
+            None => {
+                wk.refine(&lcp.q, 3);
+                return finish(lcp, wk.z(), LcpStatus::Solved, pivots);
+            }
+            Some(e) => entering = e,
         }
-        leaving = left;
     }
 }
 
@@ -698,20 +789,23 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
     let lu = mgg.partial_piv_lu();
     let mut inv = faer::Mat::<f64>::identity(k, k);
     faer::linalg::solvers::Solve::solve_in_place(&lu, inv.as_mut());
-    // Reject a (numerically) singular M_GG: the inverse must reproduce the identity.
-    let mut worst = 0.0f64;
-    let prod = &mgg * &inv;
-    for a in 0..k {
-        for b in 0..k {
-            let e = prod[(a, b)] - if a == b { 1.0 } else { 0.0 };
-            if !e.is_finite() {
-                return None;
-            }
-            worst = worst.max(e.abs());
+    // Reject a (numerically) singular M_GG: the inverse must map M_GG v back to v for two probe
+    // vectors (all ones, and alternating signs with varying size), to 1e-8 of |v|: O(k^2), where
+    // checking M_GG M_GG^-1 = I entry by entry would cost another k^3 product.
+    for probe in 0..2 {
+        let v: Vec<f64> = (0..k)
+            .map(|a| match probe {
+                0 => 1.0,
+                _ => (if a % 2 == 0 { 1.0 } else { -1.0 }) * (1.0 + (a % 7) as f64 / 7.0),
+            })
+            .collect();
+        let x: Vec<f64> = (0..k).map(|a| (0..k).map(|b| inv[(a, b)] * v[b]).sum()).collect();
+        let worst = (0..k)
+            .map(|a| ((0..k).map(|b| mgg[(a, b)] * x[b]).sum::<f64>() - v[a]).abs())
+            .fold(0.0f64, |w, e| if e.is_finite() { w.max(e) } else { f64::INFINITY });
+        if worst > 1e-8 * 2.0 {
+            return None;
         }
-    }
-    if worst > 1e-8 {
-        return None;
     }
     let mut in_g = vec![usize::MAX; n];
     for (a, &i) in g.iter().enumerate() {
@@ -763,6 +857,8 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
         b,
         col: vec![0.0; n],
         col_scale: vec![0.0; n],
+        next_col: vec![0.0; n],
+        unit: vec![0.0; n],
         cand: Vec::with_capacity(n),
         cand2: Vec::with_capacity(n),
         rownorm,
@@ -795,7 +891,7 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
         &mut wk.cand2,
     );
     let left = wk.inv.basis[r];
-    if !wk.pivot(r, z0) {
+    if !wk.pivot(r, z0, Some(complement(n, left))) {
         return None;
     }
     Some(complementary_pivots(&mut wk, lcp, settings, limit, left, 1))
@@ -948,6 +1044,57 @@ mod tests {
             let (_, rep) = restart_on_ray(&ind, &LemkeSettings::default(), s, 3);
             assert!(rep.restarts >= 1 && rep.spectrum.is_some_and(|s| !s.is_psd()));
         }
+    }
+
+    /// The structured B^-1 (unit columns implicit) is the inverse of the basis matrix after a
+    /// path of pivots that enters z's, z0 and w's again (every kind of slot change), and
+    /// `b = B^-1 q` follows it.
+    #[test]
+    fn structured_inverse_is_the_basis_inverse() {
+        let n = 4;
+        let m = Mat::from_fn(n, n, |i, j| {
+            ((i * 7 + j * 3) % 5) as f64 - 1.5 + if i == j { 4.0 } else { 0.0 }
+        });
+        let q = vec![-1.0, 2.0, -3.0, 0.5];
+        let mut wk = Work {
+            n,
+            mcol: (0..n * n).map(|k| m[(k % n, k / n)]).collect(),
+            d: vec![1.0, 2.0, 0.5, 1.5],
+            inv: Inverse::identity(n),
+            b: q.clone(),
+            col: vec![0.0; n],
+            col_scale: vec![0.0; n],
+            next_col: vec![0.0; n],
+            unit: vec![0.0; n],
+            cand: Vec::new(),
+            cand2: Vec::new(),
+            rownorm: vec![0.0; n],
+        };
+        // (entering variable, row): z0, z_1, z_3, w_1 back (frees a slot), z_0, w_3 back.
+        for (e, r) in [(2 * n, 0), (n + 1, 1), (n + 3, 3), (1, 0), (n, 2), (3, 3)] {
+            wk.entering_column(e);
+            assert!(wk.pivot(r, e, None), "pivot ({e}, {r})");
+            let basis = &wk.inv.basis;
+            let bm = Mat::from_fn(n, n, |i, k| match basis[k] {
+                v if v < n => f64::from(u8::from(i == v)),
+                v if v < 2 * n => -m[(i, v - n)],
+                _ => -wk.d[i],
+            });
+            let mut dense = Mat::<f64>::identity(n, n);
+            faer::linalg::solvers::Solve::solve_in_place(&bm.partial_piv_lu(), dense.as_mut());
+            for i in 0..n {
+                for c in 0..n {
+                    let diff = (wk.inv.entry(i, c) - dense[(i, c)]).abs();
+                    assert!(diff < 1e-12, "B^-1[{i},{c}] after ({e}, {r}): {diff}");
+                }
+                let bi: f64 = (0..n).map(|c| dense[(i, c)] * q[c]).sum();
+                assert!((wk.b[i] - bi).abs() < 1e-12, "b[{i}]");
+            }
+        }
+        // Stored columns: those of the nonbasic w's only.
+        let stored = wk.inv.columns().count();
+        let nonbasic_w = (0..n).filter(|c| !wk.inv.basis.contains(c)).count();
+        assert_eq!(stored, nonbasic_w);
     }
 
     /// Warm starts from every guess of the active set give the cold start's (unique) solution
