@@ -41,6 +41,9 @@ pub struct SolverSettings {
     /// the later increments where three restarts failed, five other d (diag M, four random)
     /// failed too.
     pub covering_restarts: usize,
+    /// Halvings of an increment that ended on a ray of a non-PSD M, in
+    /// [`Analysis::step_cutting`] (0: none, the default; `Analysis::step` never cuts).
+    pub ray_cuts: usize,
     /// Relative tolerance of the feasibility check of the conditions (v >= -tol * scale).
     pub feasibility_tolerance: f64,
     /// Largest equilibrium residual |K du - Phi dl - q| / |q| of a certified increment: far
@@ -60,6 +63,7 @@ impl Default for SolverSettings {
             screen_per_block: 1,
             max_passes: 50,
             covering_restarts: 3,
+            ray_cuts: 0,
             feasibility_tolerance: 1e-9,
             equilibrium_tolerance: 1e-6,
         }
@@ -109,6 +113,12 @@ impl StepRecord {
     /// True when the step solved and its certificate holds.
     pub fn ok(&self) -> bool {
         self.status == LcpStatus::Solved && self.certified
+    }
+
+    /// True for a ray of a PSD M: in exact arithmetic a proof that this (screened) LCP has no
+    /// solution, so a smaller increment is no remedy of the method.
+    pub fn ray_proves_infeasible(&self) -> bool {
+        self.status == LcpStatus::RayTermination && self.spectrum.is_some_and(|s| s.is_psd())
     }
 
     /// What a ray means for this increment, from [`StepRecord::spectrum`] (empty for any other
@@ -217,6 +227,33 @@ impl Analysis {
     /// says why.
     pub fn step(&mut self, to: f64, settings: &SolverSettings) -> StepRecord {
         self.step_with(to, settings, &mut |_, _, _| {})
+    }
+
+    /// [`Analysis::step`], with increment cutting after a ray that proves nothing: if the
+    /// increment ends as `RayTermination` and its M is not known to be positive semidefinite
+    /// ([`StepRecord::ray_meaning`]; non-associated flow, friction), the rest of the way to `to`
+    /// is retried from the current state in 2, 4, ..., 2^`settings.ray_cuts` equal
+    /// sub-increments. Each LCP is still one Lemke solve with its own certificate; a smaller
+    /// increment is a different LCP, which may have a solution where the large one's Lemke path
+    /// ended on a ray. Every attempt stays in the history (the failed ones as failed, so the
+    /// history shows what was tried). Returns the last record and the number of halvings used.
+    pub fn step_cutting(&mut self, to: f64, settings: &SolverSettings) -> (StepRecord, usize) {
+        let mut rec = self.step(to, settings);
+        let mut cuts = 0;
+        while cuts < settings.ray_cuts
+            && rec.status == LcpStatus::RayTermination
+            && !rec.ray_proves_infeasible()
+        {
+            cuts += 1;
+            let (from, pieces) = (self.factor, 1usize << cuts);
+            for k in 1..=pieces {
+                rec = self.step(from + (to - from) * k as f64 / pieces as f64, settings);
+                if !rec.ok() {
+                    break;
+                }
+            }
+        }
+        (rec, cuts)
     }
 
     /// [`Analysis::step`], calling `each_lcp(pass, lcp, solution)` for every LCP solved in the

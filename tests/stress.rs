@@ -319,5 +319,13 @@ fn associated_collapse_ray_is_a_proof() {
     assert!(s.is_psd(), "{s:?}");
     assert_eq!(r.restarts, 0);
     assert!(r.ray_meaning().contains("proves"), "{}", r.ray_meaning());
+    assert!(r.ray_proves_infeasible());
+    assert_eq!(an.factor, 1.0);
+    // Increment cutting is for rays that prove nothing: this one is not cut.
+    let cutting = epcontact::stepping::SolverSettings { ray_cuts: 4, ..st };
+    let history = an.history.len();
+    let (r, cuts) = an.step_cutting(1.5, &cutting);
+    assert_eq!((r.status, cuts), (LcpStatus::RayTermination, 0));
+    assert_eq!(an.history.len(), history + 1);
     assert_eq!(an.factor, 1.0);
 }

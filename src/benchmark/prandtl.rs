@@ -58,6 +58,9 @@ pub struct FootingRun {
     /// Integration points with a yield law: the paper's L of its pivot bound L + l + 2 (sec.
     /// 4.2; no contact elements here, l = 0).
     pub yield_points: usize,
+    /// Increments that were solved only in sub-increments ([`RAY_CUTS`]): (settlement factor,
+    /// number of sub-increments).
+    pub cut_increments: Vec<(f64, usize)>,
 }
 
 fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<Pattern>) -> Scene {
@@ -84,6 +87,13 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
 /// on the mesh with every cell count halved.
 pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 
+/// Halvings of an increment whose Lemke path ended on a ray of a non-PSD M (psi = 0):
+/// [`Analysis::step_cutting`] retries it in up to 2^4 = 16 sub-increments. Measured on the
+/// validation study: the phi = 20 run's ray at 19.0 x first yield is passed with 2 halves; the
+/// phi = 30 ray at 7.2 x first yield is not passed even with 16. Associated runs never ray under
+/// displacement control, so they are unaffected.
+pub const RAY_CUTS: usize = 4;
+
 /// Runs one footing variant.
 pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, BenchmarkError> {
     let (mesh, mut model) = scene.build(path).map_err(RunError::from)?;
@@ -93,7 +103,10 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
         message: e,
     })?;
     let footing = prescribe_footing(&mesh, &mut model, top, b);
-    let settings = SolverSettings::default();
+    let settings = SolverSettings {
+        ray_cuts: RAY_CUTS,
+        ..SolverSettings::default()
+    };
     let failed = |e: String| BenchmarkError::Failed {
         scene: scene.id.clone(),
         message: e,
@@ -134,11 +147,16 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
     };
     let mut curve = Vec::new();
     let mut failure = None;
+    let mut cut_increments = Vec::new();
     for &f in &scene.load.factors {
-        let rec = an.step(f, &settings);
+        let (rec, cuts) = an.step_cutting(f, &settings);
+        if cuts > 0 && rec.ok() {
+            cut_increments.push((f, 1usize << cuts));
+        }
         if !rec.ok() {
             failure = Some(format!(
-                "increment {} (settlement {:.4} b) ended as {:?} with {} conditions in the LCP; {}",
+                "increment {} (settlement {:.4} b) ended as {:?} with {} conditions in the LCP \
+                 (after {cuts} halvings of the increment); {}",
                 rec.step,
                 f,
                 rec.status,
@@ -171,6 +189,7 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
         mesh,
         plastic,
         yield_points,
+        cut_increments,
     })
 }
 
@@ -314,6 +333,12 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                     .flatten(),
             )
         {
+            for &(f, pieces) in &r.cut_increments {
+                out.notes.push(format!(
+                    "phi = {phi}, psi = {psi}, cells x {cells}: the increment to settlement {f:.4} b \
+                     ended on a ray of a non-PSD M and was solved in {pieces} sub-increments."
+                ));
+            }
             if let Some(f) = &r.failure {
                 out.notes.push(format!(
                     "phi = {phi}, {} polygon, psi = {psi}, cells x {cells}: the run stopped: {f}.",

@@ -166,8 +166,13 @@ impl Inverse {
 
     /// sum_k |(B^-1)_ik| |v_k|.
     fn row_abs_dot(&self, i: usize, v: &[f64]) -> f64 {
-        let unit = self.basis.get(i).filter(|&&c| c < self.n).map_or(0.0, |&c| v[c].abs());
-        self.columns().fold(unit, |a, (c, g)| a + (g[i] * v[c]).abs())
+        let unit = self
+            .basis
+            .get(i)
+            .filter(|&&c| c < self.n)
+            .map_or(0.0, |&c| v[c].abs());
+        self.columns()
+            .fold(unit, |a, (c, g)| a + (g[i] * v[c]).abs())
     }
 
     /// out = B^-1 v and rownorm_i = max_k |(B^-1)_ik|, one pass over the stored columns.
@@ -308,7 +313,12 @@ struct Work {
 impl Work {
     /// The column a of A = [I, -M, -d] of variable e up to its sign: (a, sign) with A_e = sign a
     /// (a = e_e for w_e, written into the scratch `unit`).
-    fn a_column<'a>(mcol: &'a [f64], d: &'a [f64], unit: &'a mut [f64], e: usize) -> (&'a [f64], f64) {
+    fn a_column<'a>(
+        mcol: &'a [f64],
+        d: &'a [f64],
+        unit: &'a mut [f64],
+        e: usize,
+    ) -> (&'a [f64], f64) {
         let n = d.len();
         if e < n {
             unit.fill(0.0);
@@ -335,7 +345,12 @@ impl Work {
     fn scale_column(&mut self, e: usize) {
         let (a, sign) = Self::a_column(&self.mcol, &self.d, &mut self.unit, e);
         let a_norm: f64 = a.iter().map(|x| x.abs()).sum();
-        for ((c, s), r) in self.col.iter_mut().zip(&mut self.col_scale).zip(&self.rownorm) {
+        for ((c, s), r) in self
+            .col
+            .iter_mut()
+            .zip(&mut self.col_scale)
+            .zip(&self.rownorm)
+        {
             *c *= sign;
             *s = r * a_norm;
         }
@@ -359,7 +374,13 @@ impl Work {
         let ok = match next {
             Some(ne) => {
                 let (a, _) = Self::a_column(mcol, d, unit, ne);
-                inv.pivot(r, e, col, b, Some((a, next_col.as_mut_slice(), rownorm.as_mut_slice())))
+                inv.pivot(
+                    r,
+                    e,
+                    col,
+                    b,
+                    Some((a, next_col.as_mut_slice(), rownorm.as_mut_slice())),
+                )
             }
             None => inv.pivot(r, e, col, b, None),
         };
@@ -799,10 +820,18 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
                 _ => (if a % 2 == 0 { 1.0 } else { -1.0 }) * (1.0 + (a % 7) as f64 / 7.0),
             })
             .collect();
-        let x: Vec<f64> = (0..k).map(|a| (0..k).map(|b| inv[(a, b)] * v[b]).sum()).collect();
+        let x: Vec<f64> = (0..k)
+            .map(|a| (0..k).map(|b| inv[(a, b)] * v[b]).sum())
+            .collect();
         let worst = (0..k)
             .map(|a| ((0..k).map(|b| mgg[(a, b)] * x[b]).sum::<f64>() - v[a]).abs())
-            .fold(0.0f64, |w, e| if e.is_finite() { w.max(e) } else { f64::INFINITY });
+            .fold(0.0f64, |w, e| {
+                if e.is_finite() {
+                    w.max(e)
+                } else {
+                    f64::INFINITY
+                }
+            });
         if worst > 1e-8 * 2.0 {
             return None;
         }
