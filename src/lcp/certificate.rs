@@ -49,9 +49,14 @@ pub struct Certificate {
 /// max_i sum_j |M_ij| (the induced infinity norm).
 pub fn matrix_inf_norm(lcp: &Lcp) -> f64 {
     let n = lcp.q.len();
-    (0..n)
-        .map(|i| (0..n).map(|j| lcp.m[(i, j)].abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+    // Row sums accumulated column by column (M is column-major).
+    let mut rows = vec![0.0f64; n];
+    for j in 0..n {
+        for (r, x) in rows.iter_mut().zip(lcp.m.col_as_slice(j)) {
+            *r += x.abs();
+        }
+    }
+    rows.into_iter().fold(0.0, f64::max)
 }
 
 fn vec_inf_norm(v: &[f64]) -> f64 {
@@ -81,8 +86,8 @@ pub fn recompute_w(lcp: &Lcp, z: &[f64]) -> Vec<f64> {
     let mut w = lcp.q.clone();
     for (j, &zj) in z.iter().enumerate() {
         if zj != 0.0 {
-            for (i, wi) in w.iter_mut().enumerate() {
-                *wi += lcp.m[(i, j)] * zj;
+            for (wi, mij) in w.iter_mut().zip(lcp.m.col_as_slice(j)) {
+                *wi += mij * zj;
             }
         }
     }

@@ -527,6 +527,11 @@ fn lexmin(
     }
     best
 }
+/// M as one column-major vector: M[(i, j)] = mcol[j n + i].
+fn column_major(m: &faer::Mat<f64>) -> Vec<f64> {
+    (0..m.ncols()).flat_map(|j| m.col_as_slice(j).iter().copied()).collect()
+}
+
 fn finish(lcp: &Lcp, z: Vec<f64>, status: LcpStatus, pivots: usize) -> LcpSolution {
     let w = certificate::recompute_w(lcp, &z);
     let cert = Certificate::compute(lcp, &z, &w);
@@ -574,7 +579,7 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
         None => vec![1.0; n],
     };
     let finite = lcp.q.iter().all(|x| x.is_finite())
-        && (0..n).all(|j| (0..n).all(|i| lcp.m[(i, j)].is_finite()));
+        && (0..n).all(|j| lcp.m.col_as_slice(j).iter().all(|x| x.is_finite()));
     if !finite {
         return finish(lcp, vec![0.0; n], LcpStatus::NumericalBreakdown, 0);
     }
@@ -583,12 +588,7 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
         return finish(lcp, vec![0.0; n], LcpStatus::Solved, 0);
     }
 
-    let mut mcol = vec![0.0; n * n];
-    for j in 0..n {
-        for i in 0..n {
-            mcol[j * n + i] = lcp.m[(i, j)];
-        }
-    }
+    let mcol = column_major(&lcp.m);
     let mut wk = Work {
         n,
         mcol,
@@ -859,12 +859,7 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
             col[i] = -prod_ng[(a, b)];
         }
     }
-    let mut mcol = vec![0.0; n * n];
-    for j in 0..n {
-        for i in 0..n {
-            mcol[j * n + i] = lcp.m[(i, j)];
-        }
-    }
+    let mcol = column_major(&lcp.m);
     // d = B 1: the columns of the basic variables summed.
     let mut d = vec![0.0; n];
     for i in 0..n {
