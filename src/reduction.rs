@@ -210,3 +210,54 @@ pub fn equilibrium_residual(
         .fold(0.0, f64::max)
         / scale
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::DofMap;
+    use crate::point::{Origin, Point};
+    use nalgebra::{DMatrix, DVector};
+
+    /// A spring of stiffness k from dof 0 to dof 1 (dof 0 also grounded with k): K = [[2k, -k], [-k, k]].
+    fn stiffness(k: f64) -> Stiffness {
+        let point = |dofs: Vec<usize>, b: DMatrix<f64>| Point {
+            dofs,
+            b,
+            d: DMatrix::from_element(1, 1, k),
+            weight: 1.0,
+            stress: DVector::zeros(1),
+            law: None,
+            origin: Origin::Continuum {
+                element: 0,
+                gauss: 0,
+            },
+            position: [0.0, 0.0],
+        };
+        let points = [
+            point(vec![0], DMatrix::from_element(1, 1, 1.0)),
+            point(vec![0, 1], DMatrix::from_row_slice(1, 2, &[-1.0, 1.0])),
+        ];
+        Stiffness::assemble(&points, DofMap::new(2, &[])).unwrap()
+    }
+
+    /// K^-1 Phi by hand for K = [[2, -1], [-1, 1]] (k = 1): K^-1 = [[1, 1], [1, 2]]. A cached
+    /// column is reused while its Phi column is unchanged and solved again when it changes.
+    #[test]
+    fn column_cache_solves_new_and_changed_columns() {
+        let stiff = stiffness(1.0);
+        let mut cs = Conditions::default();
+        cs.phi = vec![vec![(0, 1.0)], vec![(1, 1.0)]];
+        cs.d = vec![0.0; 2];
+        let mut cache = ColumnCache::default();
+        cache.prepare(&stiff, &cs, &[1]);
+        assert!(cache.x[0].is_empty(), "only the included column is solved");
+        let close = |x: &[f64], e: [f64; 2]| x.iter().zip(e).all(|(a, b)| (a - b).abs() < 1e-14);
+        assert!(close(&cache.x[1], [1.0, 2.0]), "{:?}", cache.x[1]);
+        cache.prepare(&stiff, &cs, &[0, 1]);
+        assert!(close(&cache.x[0], [1.0, 1.0]), "{:?}", cache.x[0]);
+        // Condition 1's gradient changes: its column is solved again, not reused.
+        cs.phi[1] = vec![(0, 1.0), (1, -1.0)];
+        cache.prepare(&stiff, &cs, &[0, 1]);
+        assert!(close(&cache.x[1], [0.0, -1.0]), "{:?}", cache.x[1]);
+    }
+}

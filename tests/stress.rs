@@ -329,3 +329,33 @@ fn associated_collapse_ray_is_a_proof() {
     assert_eq!(an.history.len(), history + 1);
     assert_eq!(an.factor, 1.0);
 }
+
+/// The column cache changes no result: the Hill cylinder to 1.3 k with K^-1 Phi reused across
+/// passes and increments and with every column solved again in each increment give the same
+/// displacements to round-off (the same LCPs, only their columns come from the cache).
+#[test]
+fn column_cache_changes_no_result() {
+    let (scene, path) = reference_scene("hill-cylinder").unwrap();
+    let run = |cache_columns: bool| {
+        let (_, model) = scene.build(&path).unwrap();
+        let mut an = epcontact::stepping::Analysis::new(model).unwrap();
+        let st = epcontact::stepping::SolverSettings {
+            cache_columns,
+            ..Default::default()
+        };
+        for f in [0.8, 1.0, 1.2, 1.3] {
+            assert!(an.step(f, &st).ok(), "cache {cache_columns}, factor {f}");
+        }
+        an.u
+    };
+    let (a, b) = (run(true), run(false));
+    let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let diff = a
+        .iter()
+        .zip(&b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+    assert!(
+        scale > 0.0 && diff <= 1e-12 * scale,
+        "diff {diff:e} of {scale:e}"
+    );
+}
