@@ -6,6 +6,7 @@ use faer::prelude::*;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
+use nalgebra::DMatrix;
 
 /// Global dofs split into free ones (unknowns) and constrained ones (prescribed).
 #[derive(Debug, Clone)]
@@ -82,12 +83,22 @@ pub struct Stiffness {
 impl Stiffness {
     /// Assembles K_ff = sum w B^T D B over the points and factorizes it.
     pub fn assemble(points: &[Point], map: DofMap) -> Result<Self, StiffnessError> {
+        Self::assemble_with(points, map, |_, p| p.stiffness())
+    }
+
+    /// Assembles and factorizes sum_i ke(i, point_i) over the points, each a symmetric matrix on
+    /// the point's dofs (e.g. a tangent w B^T D_t B, [`crate::newton`]).
+    pub fn assemble_with(
+        points: &[Point],
+        map: DofMap,
+        ke: impl Fn(usize, &Point) -> DMatrix<f64>,
+    ) -> Result<Self, StiffnessError> {
         if map.nfree == 0 {
             return Err(StiffnessError::Empty);
         }
         let mut trip = Vec::new();
-        for p in points {
-            let ke = p.stiffness();
+        for (i, p) in points.iter().enumerate() {
+            let ke = ke(i, p);
             for (a, &ga) in p.dofs.iter().enumerate() {
                 let Some(fa) = map.free[ga] else { continue };
                 for (b, &gb) in p.dofs.iter().enumerate() {
@@ -140,6 +151,26 @@ impl Stiffness {
             }
         }
         y
+    }
+}
+
+/// f += sum_i ke(i, point_i) u_i over the points, u_i the values of the global vector u on point
+/// i's dofs (e.g. K du_c for prescribed increments du_c); points where u_i = 0 are skipped.
+pub fn add_products(
+    points: &[Point],
+    ke: impl Fn(usize, &Point) -> DMatrix<f64>,
+    u: &[f64],
+    f: &mut [f64],
+) {
+    for (i, p) in points.iter().enumerate() {
+        let ul = p.gather(u);
+        if ul.iter().all(|&x| x == 0.0) {
+            continue;
+        }
+        let ku = ke(i, p) * ul;
+        for (k, &g) in p.dofs.iter().enumerate() {
+            f[g] += ku[k];
+        }
     }
 }
 

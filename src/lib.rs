@@ -10,6 +10,8 @@
 //! for each increment: points emit conditions ([`point`], [`contact`]) -> [`assembly`] (K once,
 //! C, Phi, U, d, q) -> [`reduction`] -> [`lcp`] (Lemke, certificate) -> state update
 //! ([`stepping`]) -> quantities -> comparison with `reference/<scene>` -> `reports/`.
+//! [`newton`] solves the same increments by conventional Newton-Raphson (return mapping per
+//! point, consistent tangent), for the performance study ([`perf`]).
 
 // `!(x > 0.0)` is used on purpose in input checks: it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -22,6 +24,7 @@ pub mod lcp;
 pub mod material;
 pub mod mesh;
 pub mod model;
+pub mod newton;
 pub mod output;
 pub mod perf;
 pub mod point;

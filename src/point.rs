@@ -80,12 +80,22 @@ impl Point {
 
     /// The point's stiffness w B^T D B (dofs x dofs).
     pub fn stiffness(&self) -> DMatrix<f64> {
-        self.b.transpose() * &self.d * &self.b * self.weight
+        self.stiffness_with(&self.d)
+    }
+
+    /// w B^T D' B for another material matrix D' (e.g. a consistent tangent).
+    pub fn stiffness_with(&self, d: &DMatrix<f64>) -> DMatrix<f64> {
+        self.b.transpose() * d * &self.b * self.weight
     }
 
     /// Adds w B^T s to the global internal force vector.
     pub fn add_internal_force(&self, f: &mut [f64]) {
-        let fl = self.b.transpose() * &self.stress * self.weight;
+        self.add_internal_force_of(&self.stress, f);
+    }
+
+    /// Adds w B^T s for a stress s other than the stored one (e.g. a Newton iterate's).
+    pub fn add_internal_force_of(&self, stress: &DVector<f64>, f: &mut [f64]) {
+        let fl = self.b.transpose() * stress * self.weight;
         for (k, &i) in self.dofs.iter().enumerate() {
             f[i] += fl[k];
         }
@@ -123,15 +133,22 @@ impl Point {
         })
     }
 
+    /// The stress after a step, s + D (B du - sum b dl), without changing the state.
+    pub fn stress_after(&self, du: &[f64], dl: Option<&DVector<f64>>) -> DVector<f64> {
+        let mut e = &self.b * self.gather(du);
+        if let (Some(law), Some(dl)) = (self.law.as_ref(), dl) {
+            e -= law.b.transpose() * dl;
+        }
+        &self.stress + &self.d * e
+    }
+
     /// Applies the step: ds = D (B du - sum b dl), k += t dl, accumulated += dl.
     pub fn update(&mut self, du: &[f64], dl: Option<&DVector<f64>>) {
-        let mut e = &self.b * self.gather(du);
+        self.stress = self.stress_after(du, dl);
         if let (Some(law), Some(dl)) = (self.law.as_mut(), dl) {
-            e -= law.b.transpose() * dl;
             law.k += &law.t * dl;
             law.accumulated += dl;
         }
-        self.stress += &self.d * e;
     }
 }
 

@@ -3,7 +3,7 @@
 //! the conditions of every point, screening, the reduced LCP (eq. 57-62), its certificate and the
 //! state update. A step whose LCP has no solution is reported as data and stops the run.
 
-use crate::assembly::{dot_free, Conditions, DofMap, Stiffness, StiffnessError};
+use crate::assembly::{add_products, dot_free, Conditions, DofMap, Stiffness, StiffnessError};
 use crate::lcp::{LcpStatus, LemkeSettings};
 use crate::model::Model;
 use crate::reduction::{solve_increment, LcpStrategy};
@@ -154,7 +154,10 @@ pub struct Analysis {
     pub factor: f64,
     /// One record per increment.
     pub history: Vec<StepRecord>,
-    active: Vec<bool>,
+    /// One record per Newton increment ([`Analysis::step_newton`], [`crate::newton`]).
+    pub newton_history: Vec<crate::newton::NewtonRecord>,
+    /// Per condition: its multiplier changed in the last increment (dl != 0).
+    pub(crate) active: Vec<bool>,
 }
 
 impl Analysis {
@@ -170,6 +173,7 @@ impl Analysis {
             u,
             factor: 0.0,
             history: Vec::new(),
+            newton_history: Vec::new(),
             active: Vec::new(),
         })
     }
@@ -194,6 +198,15 @@ impl Analysis {
             c.emit(n + i, &mut cs);
         }
         cs
+    }
+
+    /// The prescribed displacements' increment du_c to load factor `to` (zero on the free dofs).
+    pub(crate) fn prescribed_increment(&self, to: f64) -> Vec<f64> {
+        let mut du_c = vec![0.0; self.model.ndof];
+        for &(dof, v) in &self.model.prescribed {
+            du_c[dof] = (to - self.factor) * v;
+        }
+        du_c
     }
 
     /// Runs the increments to the given load factors; stops at the first failed step.
@@ -222,19 +235,10 @@ impl Analysis {
         each_lcp: &mut dyn FnMut(usize, &crate::lcp::Lcp, &crate::lcp::LcpSolution),
     ) -> StepRecord {
         let map = &self.stiffness.map;
-        let dfac = to - self.factor;
-        let mut du_c = vec![0.0; self.model.ndof];
-        for &(dof, v) in &self.model.prescribed {
-            du_c[dof] = dfac * v;
-        }
+        let du_c = self.prescribed_increment(to);
         // q = F_ext(n+1) - F_int(n) - K_fc du_c on the free dofs.
         let mut rhs = self.internal_force();
-        for p in &self.model.points {
-            let ku = p.stiffness() * p.gather(&du_c);
-            for (k, &g) in p.dofs.iter().enumerate() {
-                rhs[g] += ku[k];
-            }
-        }
+        add_products(&self.model.points, |_, p| p.stiffness(), &du_c, &mut rhs);
         let q: Vec<f64> = map
             .free
             .iter()
@@ -394,7 +398,7 @@ impl Analysis {
     }
 
     /// A readable name of an emitter (a point, or an exact contact after the points).
-    fn describe(&self, owner: usize) -> String {
+    pub(crate) fn describe(&self, owner: usize) -> String {
         match self.model.points.get(owner) {
             Some(p) => {
                 let at = format!("at ({:.4e}, {:.4e})", p.position[0], p.position[1]);

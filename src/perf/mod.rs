@@ -151,7 +151,7 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
     let out = reports.join(if quick { "perf-quick" } else { "perf" });
     let reference = PathBuf::from("reference");
     let studies = [Study::Footing, Study::Hertz];
-    let variants = [Variant::Paper, Variant::Fast];
+    let variants = Variant::ALL;
     let total: u64 = studies
         .iter()
         .map(|&s| (levels(s, quick).len() * (variants.len() + 1)) as u64)
@@ -225,12 +225,12 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
                         continue;
                     }
                 }
-                let settings = variant.settings();
-                let first = runs::run_once(&scene, &path, study, &settings)?;
+                let solver = variant.solver();
+                let first = runs::run_once(&scene, &path, study, &solver)?;
                 let mut walls = vec![first.wall];
                 if first.wall < REPEAT_BELOW_S && first.failure.is_none() {
                     for _ in 0..2 {
-                        walls.push(runs::run_once(&scene, &path, study, &settings)?.wall);
+                        walls.push(runs::run_once(&scene, &path, study, &solver)?.wall);
                     }
                 }
                 let mut result = first;
@@ -249,7 +249,8 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
                 ));
                 if result.failure.is_none() {
                     prev[vi].push((nfree, result.wall));
-                    if variant == Variant::Fast || k_active.is_none() {
+                    let lcp = !result.history.is_empty();
+                    if lcp && (variant == Variant::Fast || k_active.is_none()) {
                         k_active = Some(result.history.iter().map(|r| r.active).collect());
                     }
                 }
@@ -327,7 +328,7 @@ fn condition_checks(reference: &Path) -> Result<Vec<ConditionCheck>, String> {
         };
         let (model, _) = runs::build(&scene, &path, study)?;
         let (y, c) = runs::condition_kinds(&model);
-        let r = runs::run_once(&scene, &path, study, &Variant::Fast.settings())?;
+        let r = runs::run_once(&scene, &path, study, &Variant::Fast.solver())?;
         let emitted: Vec<usize> = r.history.iter().map(|h| h.conditions).collect();
         out.push(ConditionCheck {
             scene: id.to_string(),
@@ -398,9 +399,11 @@ fn write_all(
         );
     }
     write_atomic(&out.join("skipped.csv"), sk.as_bytes()).map_err(io)?;
-    let mut lc = String::from(
-        "scene,level,dofs,increments,factorization_s,solves_s,limit_s,paper_over_limit,fast_over_limit\n",
-    );
+    let mut lc = String::from("scene,level,dofs,increments,factorization_s,solves_s,limit_s");
+    for v in Variant::ALL {
+        let _ = write!(lc, ",{}_over_limit", v.name());
+    }
+    lc.push('\n');
     let wall_of = |st: Study, v: Variant, level: usize| {
         rows.iter()
             .find(|r| {
@@ -410,19 +413,21 @@ fn write_all(
     };
     for l in limits {
         let t = l.limit.total();
-        let _ = writeln!(
+        let _ = write!(
             lc,
-            "{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{}",
             l.study.id(),
             l.level,
             l.dofs,
             l.limit.increments,
             g(l.limit.factor),
             g(l.limit.solves),
-            g(t),
-            g(wall_of(l.study, Variant::Paper, l.level) / t),
-            g(wall_of(l.study, Variant::Fast, l.level) / t)
+            g(t)
         );
+        for v in Variant::ALL {
+            let _ = write!(lc, ",{}", g(wall_of(l.study, v, l.level) / t));
+        }
+        lc.push('\n');
     }
     write_atomic(&out.join("physical_limit.csv"), lc.as_bytes()).map_err(io)?;
 
@@ -430,7 +435,8 @@ fn write_all(
     let mut sc = String::from(
         "scene,level,step,conditions,in_lcp,screened_out,passes,active,pivots,feasibility,tolerance,certified\n",
     );
-    let tol = Variant::Fast.settings().feasibility_tolerance;
+    // `fast` runs the default settings.
+    let tol = crate::stepping::SolverSettings::default().feasibility_tolerance;
     let mut screen_rows = Vec::new();
     for st in [Study::Footing, Study::Hertz] {
         if let Some(r) = rows
@@ -480,7 +486,7 @@ fn write_all(
     };
     let mut slopes = Vec::new();
     for st in [Study::Footing, Study::Hertz] {
-        for v in [Variant::Paper, Variant::Fast] {
+        for v in Variant::ALL {
             let sel: Vec<&Row> = rows
                 .iter()
                 .filter(|r| r.study == st && r.variant == v && r.result.failure.is_none())
@@ -531,6 +537,7 @@ fn write_all(
     draw_png(&f2, &out.join("time_vs_dofs.png")).map_err(|e| e.to_string())?;
 
     // README.
+    let newton = crate::newton::NewtonSettings::default();
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -546,10 +553,29 @@ fn write_all(
     let _ = writeln!(
         md,
         "## Method\n\n\
-         - Variants, all on the same discrete conditions, selected through `SolverSettings`: \
-           `paper` = `screening: false, warm_start: false` (every condition in M, M formed in \
-           full, cold Lemke each increment: the paper as written); `fast` = the defaults \
-           (screening by the trial margin, lazy columns of M, warm start from the last active set).\n\
+         - Variants, all on the same discrete conditions (the same points, planes and contact \
+           elements; `runs::Variant::solver`): `paper` = `screening: false, warm_start: false` \
+           (every condition in M, M formed in full, cold Lemke each increment: the paper as \
+           written); `fast` = the defaults (screening by the trial margin, lazy columns of M, \
+           warm start from the last active set); `pdas` = `fast` with \
+           `predictor_iterations: {pdas}`: each screened LCP is first solved by the primal-dual \
+           active-set iteration (a semismooth Newton method on min(z, w / diag M) = 0, from the \
+           warm-start guess, at most {pdas} iterations), and Lemke starts from its set, with 0 \
+           pivots when that set is the solution's and pivots from there (or a cold restart) \
+           when PDAS did not converge: every increment is still a certified LCP solution, and \
+           `pivots` counts Lemke's corrections of PDAS, not PDAS iterations; `newton` = \
+           incremental-iterative Newton-Raphson (`src/newton.rs`): at every iterate a return \
+           mapping per point (its own small LCP, solved by Lemke: the closest-point projection \
+           onto its planes, vertices as two active planes), the consistent tangent \
+           D_t = D - D b_A^T (a_A D b_A^T + t_AA)^-1 a_A D of the active planes A assembled and \
+           factored (one assembly and sparse Cholesky per iteration; the first from the \
+           converged state, with the prescribed increment linearized), a line search on the \
+           slope of the incremental energy; converged when |R|_inf <= {ntol:e} \
+           max(|F_ext|_inf, |reactions|_inf), at most {nmax} iterations per increment; a tangent \
+           that is not positive definite, the iteration limit or a non-finite residual stops the \
+           run, which is recorded as stopped (no error). For `newton` the `pivots` column is the \
+           total number of Newton iterations (tangent solves); the pivots of its return \
+           mappings are not counted.\n\
          - `prandtl-footing`: phi = 0, inscribed polygon, associated, T6 (the scene's mesh), the \
            scene's displacement-controlled schedule ({} increments to settlement 0.08 b); error = \
            |q_u / c - (2 + pi)| / (2 + pi), q_u the plateau (last increment) as the \
@@ -574,7 +600,10 @@ fn write_all(
         runs_count(rows, Study::Footing),
         levels(Study::Footing, quick),
         levels(Study::Hertz, quick),
-        DENSE_BUDGET_BYTES / 1e9
+        DENSE_BUDGET_BYTES / 1e9,
+        pdas = runs::PDAS_ITERATIONS,
+        ntol = newton.tolerance,
+        nmax = newton.max_iterations,
     );
     let _ = writeln!(md, "## Results (`work_precision.csv`)\n");
     let _ = writeln!(
@@ -665,6 +694,9 @@ fn write_all(
             "- {}: largest |error(paper) - error(fast)| on the levels both completed: {diff:.1e} (same discrete conditions, same solution).",
             st.id()
         );
+        for v in [Variant::Newton, Variant::Pdas] {
+            let _ = writeln!(md, "{}", versus_fast(rows, st, v));
+        }
         for &(s2, v, slope, fine) in &slopes {
             if s2 == st {
                 let _ = writeln!(
@@ -679,7 +711,18 @@ fn write_all(
         }
     }
     let _ = writeln!(md, "\n## Physical limit (`physical_limit.csv`)\n");
-    let _ = writeln!(md, "| scene | level | dofs | increments | factorization (s) | solves (s) | limit (s) | paper / limit | fast / limit |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = write!(
+        md,
+        "| scene | level | dofs | increments | factorization (s) | solves (s) | limit (s) |"
+    );
+    for v in Variant::ALL {
+        let _ = write!(md, " {} / limit |", v.name());
+    }
+    let _ = writeln!(
+        md,
+        "\n|---|---|---|---|---|---|---|{}",
+        "---|".repeat(Variant::ALL.len())
+    );
     for l in limits {
         let t = l.limit.total();
         let r = |v| {
@@ -690,19 +733,21 @@ fn write_all(
                 "-".into()
             }
         };
-        let _ = writeln!(
+        let _ = write!(
             md,
-            "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {} | {} |",
+            "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} |",
             l.study.id(),
             l.level,
             l.dofs,
             l.limit.increments,
             l.limit.factor,
             l.limit.solves,
-            t,
-            r(Variant::Paper),
-            r(Variant::Fast)
+            t
         );
+        for v in Variant::ALL {
+            let _ = write!(md, " {} |", r(v));
+        }
+        let _ = writeln!(md);
     }
     let _ = writeln!(md, "\n## What a scene does not need\n");
     let _ = writeln!(md, "Conditions a model can emit (yield = planes of continuum points with a plastic law, contact = contact points' conditions and exact contacts) against what every increment's `StepRecord.conditions` reported (`fast` run):\n");
@@ -755,9 +800,73 @@ fn write_all(
         let _ = writeln!(md);
     }
     let _ = writeln!(md, "## Figures\n\n- `error_vs_time.png`: error against wall time (log-log), per scene and variant.\n- `time_vs_dofs.png`: wall time against free dofs (log-log), fitted slopes in the labels, with the physical limit dashed.\n");
-    let _ = writeln!(md, "## Not done\n\n- No `pdas` variant in the study: the step loop can refine its warm-start guess with the primal-dual active-set predictor (`SolverSettings::predictor_iterations`), but it is off by default and not benchmarked as a variant, because when its set fails the warm start the cold fallback ended on numerically false rays on large associated footing LCPs at phi = 30. `src/lcp/pdas.rs` (primal-dual active set predicting the basis of a warm-started Lemke) is measured on single LCPs in `benches/kernels.rs` only (`cargo bench --bench kernels`: on the largest footing LCP of m = 450 it predicts the exact active set in 18 iterations and the warm Lemke needs 0 pivots, 16 ms against 103 ms for the cold Lemke's 506 pivots, identical z to 1e-15).\n- No `newton` variant (out of scope).\n");
+    let _ = writeln!(
+        md,
+        "## Not done\n\n\
+         - `pdas` is not a stand-alone PDAS solver: PDAS chooses Lemke's start and Lemke's answer \
+           (certified) is the one kept; its iteration counts are not recorded (`StepRecord` has \
+           Lemke's pivots only). It runs on the study's associated phi = 0 footing and \
+           frictionless Hertz only; on the phi = 30 footing a wrong PDAS set made the cold \
+           fallback end on numerically false rays (why `predictor_iterations` is off by \
+           default).\n\
+         - `newton` takes associated flow with symmetric hardening and frictionless penalty \
+           contact only: non-associated flow, friction and exact contacts are refused (their \
+           tangent is nonsymmetric, or there is no return mapping), and a singular tangent is a \
+           failure (no regularization, no fallback to another stiffness). It has no increment \
+           cutting: it runs the LCP path's schedule, so both solve the same increments, and the \
+           first increment that fails stops the run.\n"
+    );
     write_atomic(&out.join("README.md"), md.as_bytes()).map_err(io)?;
     Ok(())
+}
+
+/// One README line comparing variant `v` with `fast` on a study: the wall times on the levels
+/// both completed, the largest difference of their errors, and the levels where `v` stopped.
+fn versus_fast(rows: &[Row], st: Study, v: Variant) -> String {
+    let of = |var: Variant| {
+        rows.iter()
+            .filter(move |r| r.study == st && r.variant == var)
+    };
+    let mut diff = 0.0f64;
+    let mut both = Vec::new();
+    for r in of(v).filter(|r| r.result.failure.is_none()) {
+        if let Some(f) =
+            of(Variant::Fast).find(|f| f.level == r.level && f.result.failure.is_none())
+        {
+            diff = diff.max((r.result.error - f.result.error).abs());
+            both.push(format!(
+                "level {} {:.4} s vs {:.4} s (x{:.2})",
+                r.level,
+                r.result.wall,
+                f.result.wall,
+                f.result.wall / r.result.wall
+            ));
+        }
+    }
+    let stopped: Vec<&Row> = of(v).filter(|r| r.result.failure.is_some()).collect();
+    let mut line = format!("- {} `{}` vs `fast`: ", st.id(), v.name());
+    if both.is_empty() {
+        line.push_str("no level completed by both");
+    } else {
+        let _ = write!(
+            line,
+            "wall time (speed-up of `{}`) {}; largest |error({}) - error(fast)| {diff:.1e}",
+            v.name(),
+            both.join(", "),
+            v.name()
+        );
+    }
+    if let Some(last) = stopped.last() {
+        let levels: Vec<String> = stopped.iter().map(|r| r.level.to_string()).collect();
+        let _ = write!(
+            line,
+            "; stopped at level(s) {} (finest: {})",
+            levels.join(", "),
+            last.result.failure.as_deref().unwrap_or("")
+        );
+    }
+    line.push('.');
+    line
 }
 
 fn runs_count(rows: &[Row], st: Study) -> usize {

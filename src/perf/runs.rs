@@ -6,6 +6,7 @@ use crate::benchmark::hertz::hertz_half_width;
 use crate::benchmark::prandtl::prandtl_nc;
 use crate::material::Polygon;
 use crate::model::Model;
+use crate::newton::{NewtonRecord, NewtonSettings};
 use crate::point::Origin;
 use crate::scene::Scene;
 use crate::stepping::{Analysis, SolverSettings, StepRecord};
@@ -20,26 +21,65 @@ pub enum Variant {
     Paper,
     /// The defaults: screening by the trial margin, lazy columns, warm start.
     Fast,
+    /// Incremental-iterative Newton-Raphson with a return mapping per point and the consistent
+    /// tangent ([`crate::newton`], [`NewtonSettings::default`]); no certificate: an increment
+    /// that does not converge stops the run and is recorded.
+    Newton,
+    /// `fast` with the primal-dual active-set (semismooth Newton) iteration solving each
+    /// screened LCP first ([`PDAS_ITERATIONS`] iterations at most, from the warm-start guess,
+    /// [`crate::lcp::pdas`]); Lemke then starts from the PDAS set and certifies it: with 0 pivots
+    /// when that set is the solution's, with pivots from there (and its cold fallback) when PDAS
+    /// did not converge. So every answer is a certified LCP solution, and `pivots` counts
+    /// Lemke's corrections of PDAS, not the PDAS iterations.
+    Pdas,
+}
+
+/// Most PDAS iterations per LCP of the `pdas` variant (the footing LCPs of m = 450 converge in
+/// 18, `benches/kernels.rs`).
+pub const PDAS_ITERATIONS: usize = 50;
+
+/// How a variant solves an increment.
+#[derive(Debug, Clone)]
+pub enum Solver {
+    /// One LCP per increment ([`Analysis::step`]).
+    Lcp(SolverSettings),
+    /// Newton iterations ([`Analysis::step_newton`]).
+    Newton(NewtonSettings),
 }
 
 impl Variant {
+    /// Every variant, in the order of the study.
+    pub const ALL: [Variant; 4] = [
+        Variant::Paper,
+        Variant::Fast,
+        Variant::Newton,
+        Variant::Pdas,
+    ];
+
     /// Name used in the tables.
     pub fn name(self) -> &'static str {
         match self {
             Variant::Paper => "paper",
             Variant::Fast => "fast",
+            Variant::Newton => "newton",
+            Variant::Pdas => "pdas",
         }
     }
 
-    /// The solver settings of the variant.
-    pub fn settings(self) -> SolverSettings {
+    /// The solver of the variant.
+    pub fn solver(self) -> Solver {
         match self {
-            Variant::Paper => SolverSettings {
+            Variant::Paper => Solver::Lcp(SolverSettings {
                 screening: false,
                 warm_start: false,
                 ..SolverSettings::default()
-            },
-            Variant::Fast => SolverSettings::default(),
+            }),
+            Variant::Fast => Solver::Lcp(SolverSettings::default()),
+            Variant::Newton => Solver::Newton(NewtonSettings::default()),
+            Variant::Pdas => Solver::Lcp(SolverSettings {
+                predictor_iterations: PDAS_ITERATIONS,
+                ..SolverSettings::default()
+            }),
         }
     }
 }
@@ -75,14 +115,16 @@ pub struct RunResult {
     pub active: usize,
     /// Increments solved.
     pub increments: usize,
-    /// Lemke pivots over the run.
+    /// Lemke pivots over the run (`newton`: Newton iterations, i.e. tangent solves).
     pub pivots: usize,
     /// Wall time (s) of model build, assembly, factorization and all increments.
     pub wall: f64,
     /// Relative error of the study quantity.
     pub error: f64,
-    /// The step records.
+    /// The step records (LCP variants).
     pub history: Vec<StepRecord>,
+    /// The Newton increments' records (`newton`).
+    pub newton: Vec<NewtonRecord>,
     /// Why the run stopped early, if it did.
     pub failure: Option<String>,
 }
@@ -150,12 +192,31 @@ fn penalty_half_width(an: &Analysis) -> f64 {
     (4.0 * m2 / f).sqrt()
 }
 
+/// One increment with the variant's solver: why it failed, if it did.
+fn increment(an: &mut Analysis, to: f64, solver: &Solver) -> Option<String> {
+    match solver {
+        Solver::Lcp(settings) => {
+            let rec = an.step(to, settings);
+            (!rec.ok()).then(|| {
+                format!(
+                    "increment {} ended as {:?} (feasibility {:.2e}) with {} conditions in the LCP",
+                    rec.step, rec.status, rec.feasibility, rec.in_lcp
+                )
+            })
+        }
+        Solver::Newton(settings) => {
+            let rec = an.step_newton(to, settings);
+            (!rec.ok()).then(|| rec.failure())
+        }
+    }
+}
+
 /// One timed run. The clock covers model build, assembly, factorization and every increment.
 pub fn run_once(
     scene: &Scene,
     path: &Path,
     study: Study,
-    settings: &SolverSettings,
+    solver: &Solver,
 ) -> Result<RunResult, String> {
     let t0 = Instant::now();
     let (model, footing) = build(scene, path, study)?;
@@ -166,12 +227,8 @@ pub fn run_once(
     let b = half_width(scene);
     let c = scene.material[0].plastic.map_or(f64::NAN, |p| p.cohesion);
     for (k, &f) in scene.load.factors.iter().enumerate() {
-        let rec = an.step(f, settings);
-        if !rec.ok() {
-            failure = Some(format!(
-                "increment {} ended as {:?} (feasibility {:.2e}) with {} conditions in the LCP",
-                rec.step, rec.status, rec.feasibility, rec.in_lcp
-            ));
+        failure = increment(&mut an, f, solver);
+        if failure.is_some() {
             break;
         }
         match study {
@@ -214,16 +271,31 @@ pub fn run_once(
             }
         }
     };
-    let h = &an.history;
+    let (h, n) = (&an.history, &an.newton_history);
+    let (conditions, active, increments, pivots) = match solver {
+        Solver::Lcp(_) => (
+            h.last().map_or(0, |r| r.conditions),
+            h.last().map_or(0, |r| r.active),
+            h.len(),
+            h.iter().map(|r| r.pivots).sum(),
+        ),
+        Solver::Newton(_) => (
+            n.last().map_or(0, |r| r.conditions),
+            n.last().map_or(0, |r| r.active),
+            n.len(),
+            n.iter().map(|r| r.iterations).sum(),
+        ),
+    };
     Ok(RunResult {
         dofs: an.stiffness.map.nfree,
-        conditions: h.last().map_or(0, |r| r.conditions),
-        active: h.last().map_or(0, |r| r.active),
-        increments: h.len(),
-        pivots: h.iter().map(|r| r.pivots).sum(),
+        conditions,
+        active,
+        increments,
+        pivots,
         wall,
         error,
         history: an.history,
+        newton: an.newton_history,
         failure,
     })
 }
