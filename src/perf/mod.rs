@@ -247,8 +247,9 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
                         .as_ref()
                         .map_or(String::new(), |f| format!(", STOPPED: {f}"))
                 ));
+                // A stopped run's time (up to its failure) still predicts the next level's.
+                prev[vi].push((nfree, result.wall));
                 if result.failure.is_none() {
-                    prev[vi].push((nfree, result.wall));
                     let lcp = !result.history.is_empty();
                     if lcp && (variant == Variant::Fast || k_active.is_none()) {
                         k_active = Some(result.history.iter().map(|r| r.active).collect());
@@ -589,7 +590,8 @@ fn write_all(
            is kept; longer runs are timed once. Single-threaded (`faer::Par::Seq`, one run at a \
            time) on a 2-core machine shared with other work: timings are +-30 %.\n\
          - Per-run budget {BUDGET_S} s: a variant is skipped at a level when the time \
-           extrapolated from its two previous levels (log-log) exceeds it, or (paper) when its \
+           extrapolated from its two previous levels (log-log; a stopped run counts with its \
+           time up to the failure) exceeds it, or (paper) when its \
            dense matrices (3 m^2 + n m doubles) exceed {:.0} GB; once skipped, every finer level \
            is skipped too. The extrapolation can undershoot: a run that completes over the \
            budget is kept and stops its variant's refinement.\n\
@@ -698,7 +700,7 @@ fn write_all(
             let _ = writeln!(md, "{}", versus_fast(rows, st, v));
         }
         for &(s2, v, slope, fine) in &slopes {
-            if s2 == st {
+            if s2 == st && slope.is_finite() {
                 let _ = writeln!(
                     md,
                     "- {} `{}`: log-log slope of wall time against dofs {:.2} over all its levels ({:.2} over its finest three).",
