@@ -245,9 +245,11 @@ mod tests {
     #[test]
     fn column_cache_solves_new_and_changed_columns() {
         let stiff = stiffness(1.0);
-        let mut cs = Conditions::default();
-        cs.phi = vec![vec![(0, 1.0)], vec![(1, 1.0)]];
-        cs.d = vec![0.0; 2];
+        let mut cs = Conditions {
+            phi: vec![vec![(0, 1.0)], vec![(1, 1.0)]],
+            d: vec![0.0; 2],
+            ..Default::default()
+        };
         let mut cache = ColumnCache::default();
         cache.prepare(&stiff, &cs, &[1]);
         assert!(cache.x[0].is_empty(), "only the included column is solved");

@@ -24,10 +24,12 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Per-run time budget (s): a run predicted to take longer is skipped.
-pub const BUDGET_S: f64 = 90.0;
+/// Per-run time budget (s): a run predicted to take longer is skipped. 300 s admits the footing's
+/// level 7 (5,259 dofs) for `fast` and keeps the whole study near a quarter of an hour.
+pub const BUDGET_S: f64 = 300.0;
 /// Memory budget for the paper variant's dense matrices (bytes): M, Lemke's column-major copy of
-/// it and its explicit basis inverse (3 m^2 doubles) plus K^-1 Phi (n m doubles).
+/// it and the stored columns of its basis inverse (at most 3 m^2 doubles) plus K^-1 Phi (n m
+/// doubles).
 pub const DENSE_BUDGET_BYTES: f64 = 4.0e9;
 /// Runs shorter than this are repeated (3 in all) and the median is kept.
 const REPEAT_BELOW_S: f64 = 2.0;
@@ -555,10 +557,14 @@ fn write_all(
         md,
         "## Method\n\n\
          - Variants, all on the same discrete conditions (the same points, planes and contact \
-           elements; `runs::Variant::solver`): `paper` = `screening: false, warm_start: false` \
-           (every condition in M, M formed in full, cold Lemke each increment: the paper as \
-           written); `fast` = the defaults (screening by the trial margin, lazy columns of M, \
-           warm start from the last active set); `pdas` = `fast` with \
+           elements; `runs::Variant::solver`): `paper` = `screening: false, warm_start: false, \
+           cache_columns: false` (every condition in M, M formed in full with K^-1 Phi solved \
+           again in every increment, cold Lemke each increment: the paper as written); `fast` = \
+           the defaults (screening by the trial margin, so M is formed only for the conditions \
+           that can become active; K^-1 Phi columns kept across passes and increments; warm \
+           start from the last active set). Both use the same Lemke, which stores only the \
+           columns of B^-1 that are not unit vectors (those of the basic z's and z0), so a pivot \
+           costs O(m s) for s stored columns; `pdas` = `fast` with \
            `predictor_iterations: {pdas}`: each screened LCP is first solved by the primal-dual \
            active-set iteration (a semismooth Newton method on min(z, w / diag M) = 0, from the \
            warm-start guess, at most {pdas} iterations), and Lemke starts from its set, with 0 \
