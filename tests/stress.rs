@@ -179,21 +179,24 @@ fn distorted_hill_cylinder_keeps_its_limit_state() {
     }
 }
 
+/// psi = 0, phi = 30 on a small footing: an increment that ends on a ray is retried in
+/// sub-increments (`RAY_CUTS`); where none passes the ray the run stops cleanly. Every failed
+/// attempt is a ray of a non-PSD M (no proof), the last record is one, and every record before
+/// the first failure is certified.
 #[test]
 fn nonassociated_footing_stops_cleanly_on_a_ray() {
     let (scene, path) = reference_scene("prandtl-footing").unwrap();
     let sc = ray::small_footing(&scene, 30.0, 0.0);
     let r = epcontact::benchmark::prandtl::footing(&sc, &path, 1.0).unwrap();
-    let failed: Vec<_> = r.history.iter().filter(|h| !h.ok()).collect();
-    assert_eq!(
-        failed.len(),
-        1,
-        "the run stops at the first failed increment"
-    );
-    let f = failed[0];
-    assert_eq!(f.status, LcpStatus::RayTermination);
-    assert_eq!(f.step, r.curve.len() + 1);
-    assert!(r.history[..f.step - 1].iter().all(|h| h.ok()));
+    let last = r.history.last().unwrap();
+    assert_eq!(last.status, LcpStatus::RayTermination);
+    for h in r.history.iter().filter(|h| !h.ok()) {
+        assert_eq!(h.status, LcpStatus::RayTermination, "{h:?}");
+        assert!(!h.ray_proves_infeasible(), "{}", h.ray_meaning());
+    }
+    let first_failure = r.history.iter().position(|h| !h.ok()).unwrap();
+    assert!(first_failure <= r.curve.len());
+    assert!(r.history[..first_failure].iter().all(|h| h.ok()));
     assert!(r.failure.is_some());
 }
 
