@@ -413,19 +413,17 @@ impl Analysis {
             record.feasibility = if worst.is_finite() { worst } else { 0.0 };
             record.certified = record.feasibility >= -settings.feasibility_tolerance
                 && record.equilibrium <= settings.equilibrium_tolerance;
-            if record.equilibrium > settings.equilibrium_tolerance {
-                // The LCP's certificate holds relative to |M| |z|, but du = K^-1 (q + Phi dl)
-                // does not balance q: multipliers far beyond the load's scale lost the accuracy
-                // (measured just past the Hill cylinder's limit load, where the LCP is on the
-                // verge of having no solution: equilibrium 2.2). More passes cannot repair it.
-                record.status = LcpStatus::NumericalBreakdown;
-                self.history.push(record.clone());
-                return record;
-            }
             if violated && passes < settings.max_passes {
                 continue;
             }
             if !record.certified {
+                if record.equilibrium > settings.equilibrium_tolerance {
+                    // The LCP's certificate holds relative to |M| |z|, but du = K^-1 (q + Phi dl)
+                    // does not balance q: multipliers far beyond the load's scale lost the
+                    // accuracy (measured just past the Hill cylinder's limit load, where the LCP
+                    // is on the verge of having no solution: equilibrium 2.2).
+                    record.status = LcpStatus::NumericalBreakdown;
+                }
                 self.history.push(record.clone());
                 return record;
             }

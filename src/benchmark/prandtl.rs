@@ -94,6 +94,16 @@ pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 /// displacement control, so they are unaffected.
 pub const RAY_CUTS: usize = 4;
 
+/// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,
+/// is the finest).
+const CONVERGENCE_SCALES: [f64; 2] = [0.5, 0.75];
+
+/// The T3 patterns of the locking comparison (the T6 run is the phi = 0 study run).
+const LOCKING_T3: [(Option<Pattern>, &str); 2] = [
+    (Some(Pattern::Diagonal), "ordinary T3"),
+    (Some(Pattern::Crossed), "crossed-diagonal T3"),
+];
+
 /// Runs one footing variant.
 pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, BenchmarkError> {
     let (mesh, mut model) = scene.build(path).map_err(RunError::from)?;
@@ -292,21 +302,33 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             tasks.push((phi, Polygon::Inscribed, 1.0, NONASSOCIATED_CELL_SCALE));
         }
     }
-    let runs: Vec<Result<FootingRun, BenchmarkError>> = {
+    // Every run of the benchmark in one parallel batch (so that the short ones fill the gaps of
+    // the long ones): the study runs above, the coarser levels of the convergence study, and the
+    // two T3 patterns of the locking comparison.
+    let study_scenes = tasks.iter().map(|&(phi, pol, psi, cells)| {
+        let v = variant(scene, phi, pol, psi, None);
+        if cells == 1.0 {
+            v
+        } else {
+            super::refined(&v, cells)
+        }
+    });
+    let coarse_scenes = CONVERGENCE_SCALES
+        .iter()
+        .map(|&sc| super::refined(&variant(scene, 0.0, Polygon::Inscribed, 1.0, None), sc));
+    let locking_scenes = LOCKING_T3
+        .iter()
+        .map(|&(p, _)| variant(scene, 0.0, Polygon::Inscribed, 1.0, p));
+    let scenes: Vec<Scene> = study_scenes
+        .chain(coarse_scenes)
+        .chain(locking_scenes)
+        .collect();
+    let mut runs: Vec<Result<FootingRun, BenchmarkError>> = {
         use rayon::prelude::*;
-        tasks
-            .par_iter()
-            .map(|&(phi, pol, psi, cells)| {
-                let v = variant(scene, phi, pol, psi, None);
-                let v = if cells == 1.0 {
-                    v
-                } else {
-                    super::refined(&v, cells)
-                };
-                footing(&v, path, b)
-            })
-            .collect()
+        scenes.par_iter().map(|v| footing(v, path, b)).collect()
     };
+    let locking_runs = runs.split_off(tasks.len() + CONVERGENCE_SCALES.len());
+    let coarse_runs = runs.split_off(tasks.len());
     let mut main_history = Vec::new();
     let mut pivot_bound = Vec::new();
     let mut t6_tresca: Option<FootingRun> = None;
@@ -484,16 +506,10 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         "convergence",
         &["cell_scale", "dofs", "capacity", "rel_error"],
     );
-    let coarse: Vec<Result<(f64, FootingRun), BenchmarkError>> = {
-        use rayon::prelude::*;
-        [0.5, 0.75]
-            .par_iter()
-            .map(|&sc| {
-                let v = super::refined(&variant(scene, 0.0, Polygon::Inscribed, 1.0, None), sc);
-                footing(&v, path, b).map(|r| (sc, r))
-            })
-            .collect()
-    };
+    let coarse = CONVERGENCE_SCALES
+        .iter()
+        .zip(coarse_runs)
+        .map(|(&sc, r)| r.map(|r| (sc, r)));
     let finest = t6_tresca
         .as_ref()
         .map(|r| (1.0, r.capacity, r.mesh.nodes.len()));
@@ -538,18 +554,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
 
     // Locking: phi = 0 on ordinary T3, crossed T3 and T6.
     // The T6 run is the validation run of phi = 0 above (the scene's own pattern).
-    let patterns = [
-        (Some(Pattern::Diagonal), "ordinary T3"),
-        (Some(Pattern::Crossed), "crossed-diagonal T3"),
-        (None, "T6"),
-    ];
-    let mut lock: Vec<Result<FootingRun, BenchmarkError>> = {
-        use rayon::prelude::*;
-        patterns[..2]
-            .par_iter()
-            .map(|&(p, _)| footing(&variant(scene, 0.0, Polygon::Inscribed, 1.0, p), path, b))
-            .collect()
-    };
+    let patterns = [LOCKING_T3[0], LOCKING_T3[1], (None, "T6")];
+    let mut lock = locking_runs;
     lock.push(t6_tresca.ok_or_else(|| BenchmarkError::Failed {
         scene: scene.id.clone(),
         message: "the locking comparison needs phi = 0 in friction_angles".into(),

@@ -288,11 +288,10 @@ impl Inverse {
     }
 }
 
-/// Column-major copy of M, B^-1 and the scratch vectors of one solve (allocated once).
-struct Work {
+/// M (borrowed, column-major), B^-1 and the scratch vectors of one solve (allocated once).
+struct Work<'m> {
     n: usize,
-    /// M column-major: M[(i, j)] = mcol[j * n + i].
-    mcol: Vec<f64>,
+    m: &'m faer::Mat<f64>,
     d: Vec<f64>,
     inv: Inverse,
     /// B^-1 q.
@@ -310,11 +309,11 @@ struct Work {
     rownorm: Vec<f64>,
 }
 
-impl Work {
+impl Work<'_> {
     /// The column a of A = [I, -M, -d] of variable e up to its sign: (a, sign) with A_e = sign a
     /// (a = e_e for w_e, written into the scratch `unit`).
     fn a_column<'a>(
-        mcol: &'a [f64],
+        m: &'a faer::Mat<f64>,
         d: &'a [f64],
         unit: &'a mut [f64],
         e: usize,
@@ -325,7 +324,7 @@ impl Work {
             unit[e] = 1.0;
             (unit, 1.0)
         } else if e < 2 * n {
-            (&mcol[(e - n) * n..(e - n + 1) * n], -1.0)
+            (m.col_as_slice(e - n), -1.0)
         } else {
             (d, -1.0)
         }
@@ -336,14 +335,14 @@ impl Work {
     /// terms and also the effect of the (accumulated) errors of row i of B^-1 on it; an entry that
     /// is small against it is indistinguishable from zero.
     fn entering_column(&mut self, e: usize) {
-        let (a, _) = Self::a_column(&self.mcol, &self.d, &mut self.unit, e);
+        let (a, _) = Self::a_column(self.m, &self.d, &mut self.unit, e);
         self.inv.apply(a, &mut self.col, &mut self.rownorm);
         self.scale_column(e);
     }
 
     /// Applies the sign of A_e to `col` (= B^-1 a) and sets `col_scale` from `rownorm`.
     fn scale_column(&mut self, e: usize) {
-        let (a, sign) = Self::a_column(&self.mcol, &self.d, &mut self.unit, e);
+        let (a, sign) = Self::a_column(self.m, &self.d, &mut self.unit, e);
         let a_norm: f64 = a.iter().map(|x| x.abs()).sum();
         for ((c, s), r) in self
             .col
@@ -361,7 +360,7 @@ impl Work {
     /// non-finite pivot.
     fn pivot(&mut self, r: usize, e: usize, next: Option<usize>) -> bool {
         let Work {
-            mcol,
+            m,
             d,
             unit,
             inv,
@@ -373,7 +372,7 @@ impl Work {
         } = self;
         let ok = match next {
             Some(ne) => {
-                let (a, _) = Self::a_column(mcol, d, unit, ne);
+                let (a, _) = Self::a_column(m, d, unit, ne);
                 inv.pivot(
                     r,
                     e,
@@ -417,7 +416,7 @@ impl Work {
                 if v < n {
                     res[v] -= x;
                 } else if v < 2 * n {
-                    let c = &w.mcol[(v - n) * n..(v - n + 1) * n];
+                    let c = w.m.col_as_slice(v - n);
                     for (ri, mi) in res.iter_mut().zip(c) {
                         *ri += mi * x;
                     }
@@ -527,11 +526,6 @@ fn lexmin(
     }
     best
 }
-/// M as one column-major vector: M[(i, j)] = mcol[j n + i].
-fn column_major(m: &faer::Mat<f64>) -> Vec<f64> {
-    (0..m.ncols()).flat_map(|j| m.col_as_slice(j).iter().copied()).collect()
-}
-
 fn finish(lcp: &Lcp, z: Vec<f64>, status: LcpStatus, pivots: usize) -> LcpSolution {
     let w = certificate::recompute_w(lcp, &z);
     let cert = Certificate::compute(lcp, &z, &w);
@@ -588,10 +582,9 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
         return finish(lcp, vec![0.0; n], LcpStatus::Solved, 0);
     }
 
-    let mcol = column_major(&lcp.m);
     let mut wk = Work {
         n,
-        mcol,
+        m: &lcp.m,
         d,
         inv: Inverse::identity(n),
         b: lcp.q.clone(),
@@ -807,9 +800,8 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
     let n = lcp.q.len();
     let k = g.len();
     let mgg = faer::Mat::from_fn(k, k, |a, b| lcp.m[(g[a], g[b])]);
-    let lu = mgg.partial_piv_lu();
-    let mut inv = faer::Mat::<f64>::identity(k, k);
-    faer::linalg::solvers::Solve::solve_in_place(&lu, inv.as_mut());
+    // Triangular inverses and one product (about k^3), not k solves with the identity (2 k^3).
+    let inv = faer::linalg::solvers::DenseSolveCore::inverse(&mgg.partial_piv_lu());
     // Reject a (numerically) singular M_GG: the inverse must map M_GG v back to v for two probe
     // vectors (all ones, and alternating signs with varying size), to 1e-8 of |v|: O(k^2), where
     // checking M_GG M_GG^-1 = I entry by entry would cost another k^3 product.
@@ -859,12 +851,11 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
             col[i] = -prod_ng[(a, b)];
         }
     }
-    let mcol = column_major(&lcp.m);
     // d = B 1: the columns of the basic variables summed.
     let mut d = vec![0.0; n];
     for i in 0..n {
         if in_g[i] != usize::MAX {
-            for (dr, mv) in d.iter_mut().zip(&mcol[i * n..(i + 1) * n]) {
+            for (dr, mv) in d.iter_mut().zip(lcp.m.col_as_slice(i)) {
                 *dr -= mv;
             }
         } else {
@@ -875,7 +866,7 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
     binv.apply(&lcp.q, &mut b, &mut rownorm);
     let mut wk = Work {
         n,
-        mcol,
+        m: &lcp.m,
         d,
         inv: binv,
         b,
@@ -1082,7 +1073,7 @@ mod tests {
         let q = vec![-1.0, 2.0, -3.0, 0.5];
         let mut wk = Work {
             n,
-            mcol: (0..n * n).map(|k| m[(k % n, k / n)]).collect(),
+            m: &m,
             d: vec![1.0, 2.0, 0.5, 1.5],
             inv: Inverse::identity(n),
             b: q.clone(),

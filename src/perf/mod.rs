@@ -822,7 +822,21 @@ fn write_all(
            tangent is nonsymmetric, or there is no return mapping), and a singular tangent is a \
            failure (no regularization, no fallback to another stiffness). It has no increment \
            cutting: it runs the LCP path's schedule, so both solve the same increments, and the \
-           first increment that fails stops the run.\n"
+           first increment that fails stops the run.\n\
+         - The footing's finest `fast` level has {finest} free dofs, not the issue's 20,000: every \
+           increment's Lemke path has about as many pivots as the plastic zone has active \
+           planes, and each pivot costs O(m s) (m conditions in the LCP, s basic multipliers, \
+           both growing with the plastic zone), so the time grows with about the cube of the \
+           dofs (slopes above) and the next level was predicted over the {BUDGET_S} s budget. \
+           The same cost keeps `fast` well above the physical limit on the footing, while on \
+           Hertz (a few dozen conditions) it is within a factor 2 of it.\n",
+        finest = rows
+            .iter()
+            .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
+            .filter(|r| r.result.failure.is_none())
+            .map(|r| r.result.dofs)
+            .max()
+            .unwrap_or(0)
     );
     write_atomic(&out.join("README.md"), md.as_bytes()).map_err(io)?;
     Ok(())
