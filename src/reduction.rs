@@ -150,9 +150,15 @@ pub fn solve_increment(
         .map(|&c| cs.d[c] - dot_free(&cs.c[c], map, &u0))
         .collect();
     let shift: Vec<f64> = incl.iter().map(|&c| cs.shift[c]).collect();
-    let qz: Vec<f64> = (0..k)
-        .map(|i| r[i] - (0..k).map(|j| m[(i, j)] * shift[j]).sum::<f64>())
-        .collect();
+    // q = r - M shift, column by column over the (few) total conditions with a shift.
+    let mut qz = r;
+    for (j, &sj) in shift.iter().enumerate() {
+        if sj != 0.0 {
+            for (q, mij) in qz.iter_mut().zip(m.col_as_slice(j)) {
+                *q -= mij * sj;
+            }
+        }
+    }
     let lcp = Lcp { m, q: qz };
     let first = if strategy.predictor_iterations > 0 && k > 0 {
         let iterations = strategy.predictor_iterations;

@@ -176,6 +176,39 @@ pub fn params<T: DeserializeOwned>(scene: &Scene, path: &Path) -> Result<T, Benc
     })
 }
 
+/// `job(i)` for i in 0..n on the rayon pool, longest first: as many workers as the pool has
+/// threads each take the next job in order of decreasing `cost` (greedy LPT scheduling: runs that
+/// differ by a factor 50 in cost finish within about the longest run of the ideal split).
+/// Results come back in index order.
+pub fn run_longest_first<T: Send>(
+    n: usize,
+    cost: impl Fn(usize) -> f64,
+    job: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| cost(b).total_cmp(&cost(a)));
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<T>>> = Mutex::new((0..n).map(|_| None).collect());
+    rayon::scope(|s| {
+        for _ in 0..rayon::current_num_threads().min(n) {
+            s.spawn(|_| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&i) = order.get(k) else { break };
+                let r = job(i);
+                results.lock().expect("a job panicked")[i] = Some(r);
+            });
+        }
+    });
+    results
+        .into_inner()
+        .expect("a job panicked")
+        .into_iter()
+        .map(|r| r.expect("every job ran"))
+        .collect()
+}
+
 /// A copy of `scene` with every segment's cell count scaled by `s` (at least one cell).
 pub fn refined(scene: &Scene, s: f64) -> Scene {
     let scale = |a: &Axis| Axis {

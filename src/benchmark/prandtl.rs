@@ -323,10 +323,15 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         .chain(coarse_scenes)
         .chain(locking_scenes)
         .collect();
-    let mut runs: Vec<Result<FootingRun, BenchmarkError>> = {
-        use rayon::prelude::*;
-        scenes.par_iter().map(|v| footing(v, path, b)).collect()
+    // Cost estimate: the plastic zone grows with the friction angle, the dofs with the cube of
+    // the cell scale (the T3 meshes and the phi = 0 runs are the cheap ones).
+    let cost = |i: usize| {
+        let sc = &scenes[i];
+        let phi = sc.material[0].plastic.map_or(0.0, |p| p.friction_angle);
+        let cells = tasks.get(i).map_or(1.0, |t| t.3);
+        (1.0 + phi) * cells * cells * cells
     };
+    let mut runs = super::run_longest_first(scenes.len(), cost, |i| footing(&scenes[i], path, b));
     let locking_runs = runs.split_off(tasks.len() + CONVERGENCE_SCALES.len());
     let coarse_runs = runs.split_off(tasks.len());
     let mut main_history = Vec::new();
