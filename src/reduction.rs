@@ -47,6 +47,8 @@ pub struct LcpStrategy<'a> {
 /// an analysis: K is factored once, and a yield plane's Phi column does not change between
 /// increments. A column is reused only while the condition's Phi column is exactly the one it was
 /// solved for, so a changed gradient (another plane, another contact geometry) is solved again.
+/// It holds one column of n_free doubles per condition that has ever entered an LCP of the
+/// analysis, where the paper's path forms them anew in every increment.
 #[derive(Debug, Clone, Default)]
 pub struct ColumnCache {
     /// Per condition index: the Phi column the stored solve belongs to, and K^-1 Phi_c (empty: none).
