@@ -88,11 +88,12 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
 pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 
 /// Halvings of an increment whose Lemke path ended on a ray of a non-PSD M (psi = 0):
-/// [`Analysis::step_cutting`] retries it in up to 2^4 = 16 sub-increments. Measured on the
-/// validation study: the phi = 20 run's ray at 19.0 x first yield is passed with 2 halves; the
-/// phi = 30 ray at 7.2 x first yield is not passed even with 16. Associated runs never ray under
+/// [`Analysis::step_cutting`] retries it in 2, then 4 sub-increments. Measured on the validation
+/// study: the phi = 20 run's ray at 19.0 x first yield is passed with 2 halves; the phi = 30 ray
+/// at 7.2 x first yield is not passed with 4, nor with 16 (tried with 4 halvings, which gave the
+/// same curves in 6 % more time for the footing's validation). Associated runs never ray under
 /// displacement control, so they are unaffected.
-pub const RAY_CUTS: usize = 4;
+pub const RAY_CUTS: usize = 2;
 
 /// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,
 /// is the finest).
