@@ -1085,10 +1085,22 @@ mod tests {
             cand2: Vec::new(),
             rownorm: vec![0.0; n],
         };
-        // (entering variable, row): z0, z_1, z_3, w_1 back (frees a slot), z_0, w_3 back.
-        for (e, r) in [(2 * n, 0), (n + 1, 1), (n + 3, 3), (1, 0), (n, 2), (3, 3)] {
-            wk.entering_column(e);
-            assert!(wk.pivot(r, e, None), "pivot ({e}, {r})");
+        // (entering variable, row): z0, z_1, z_3, w_1 back (frees a slot), z_0, w_3 back. Each
+        // pivot but the last also forms the next entering column in its sweep, which must equal
+        // the column formed afresh from the new inverse.
+        let path = [(2 * n, 0), (n + 1, 1), (n + 3, 3), (1, 0), (n, 2), (3, 3)];
+        wk.entering_column(path[0].0);
+        for (step, &(e, r)) in path.iter().enumerate() {
+            if step > 0 {
+                let (fused, fused_scale) = (wk.col.clone(), wk.col_scale.clone());
+                wk.entering_column(e);
+                for i in 0..n {
+                    assert!((fused[i] - wk.col[i]).abs() < 1e-12, "column of {e}, row {i}");
+                    assert!((fused_scale[i] - wk.col_scale[i]).abs() < 1e-12, "scale of {e}");
+                }
+            }
+            let next = path.get(step + 1).map(|p| p.0);
+            assert!(wk.pivot(r, e, next), "pivot ({e}, {r})");
             let basis = &wk.inv.basis;
             let bm = Mat::from_fn(n, n, |i, k| match basis[k] {
                 v if v < n => f64::from(u8::from(i == v)),
