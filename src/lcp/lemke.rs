@@ -1095,8 +1095,14 @@ mod tests {
                 let (fused, fused_scale) = (wk.col.clone(), wk.col_scale.clone());
                 wk.entering_column(e);
                 for i in 0..n {
-                    assert!((fused[i] - wk.col[i]).abs() < 1e-12, "column of {e}, row {i}");
-                    assert!((fused_scale[i] - wk.col_scale[i]).abs() < 1e-12, "scale of {e}");
+                    assert!(
+                        (fused[i] - wk.col[i]).abs() < 1e-12,
+                        "column of {e}, row {i}"
+                    );
+                    assert!(
+                        (fused_scale[i] - wk.col_scale[i]).abs() < 1e-12,
+                        "scale of {e}"
+                    );
                 }
             }
             let next = path.get(step + 1).map(|p| p.0);
