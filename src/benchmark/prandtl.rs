@@ -329,7 +329,13 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let cost = |i: usize| {
         let sc = &scenes[i];
         let phi = sc.material[0].plastic.map_or(0.0, |p| p.friction_angle);
-        let cells = tasks.get(i).map_or(1.0, |t| t.3);
+        let cells = match tasks.get(i) {
+            Some(t) => t.3,
+            None => CONVERGENCE_SCALES
+                .get(i - tasks.len())
+                .copied()
+                .unwrap_or(1.0),
+        };
         (1.0 + phi) * cells * cells * cells
     };
     let mut runs = super::run_longest_first(scenes.len(), cost, |i| footing(&scenes[i], path, b));

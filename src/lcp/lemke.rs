@@ -802,29 +802,20 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
     let mgg = faer::Mat::from_fn(k, k, |a, b| lcp.m[(g[a], g[b])]);
     // Triangular inverses and one product (about k^3), not k solves with the identity (2 k^3).
     let inv = faer::linalg::solvers::DenseSolveCore::inverse(&mgg.partial_piv_lu());
-    // Reject a (numerically) singular M_GG: the inverse must map M_GG v back to v for two probe
-    // vectors (all ones, and alternating signs with varying size), to 1e-8 of |v|: O(k^2), where
-    // checking M_GG M_GG^-1 = I entry by entry would cost another k^3 product.
-    for probe in 0..2 {
-        let v: Vec<f64> = (0..k)
-            .map(|a| match probe {
-                0 => 1.0,
-                _ => (if a % 2 == 0 { 1.0 } else { -1.0 }) * (1.0 + (a % 7) as f64 / 7.0),
-            })
-            .collect();
-        let x: Vec<f64> = (0..k)
-            .map(|a| (0..k).map(|b| inv[(a, b)] * v[b]).sum())
-            .collect();
-        let worst = (0..k)
-            .map(|a| ((0..k).map(|b| mgg[(a, b)] * x[b]).sum::<f64>() - v[a]).abs())
-            .fold(0.0f64, |w, e| {
-                if e.is_finite() {
-                    w.max(e)
-                } else {
-                    f64::INFINITY
-                }
-            });
-        if worst > 1e-8 * 2.0 {
+    // Reject a (numerically) singular M_GG: M_GG (M_GG^-1 v) must reproduce v to 1e-8 |v|_inf
+    // (the bar the entry-wise check M_GG M_GG^-1 = I had) for two probe vectors, all ones and
+    // alternating signs of varying size: O(k^2), where the entry-wise check is another k^3
+    // product.
+    let probes = faer::Mat::from_fn(k, 2, |a, p| match p {
+        0 => 1.0,
+        _ => (if a % 2 == 0 { 1.0 } else { -1.0 }) * (1.0 + (a % 7) as f64 / 7.0),
+    });
+    let back = &mgg * (&inv * &probes);
+    for p in 0..2 {
+        let (v, w) = (probes.col_as_slice(p), back.col_as_slice(p));
+        let v_max = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let ok = v.iter().zip(w).all(|(x, y)| (x - y).abs() <= 1e-8 * v_max);
+        if !ok {
             return None;
         }
     }
