@@ -9,7 +9,7 @@
 
 use super::{params, BenchmarkError, FigureOut, Outcome, Plot, Table};
 use crate::material::Polygon;
-use crate::mesh::generate::Pattern;
+use crate::mesh::generate::{Axis, Pattern};
 use crate::mesh::Mesh;
 use crate::point::Origin;
 use crate::report::figure::{Figure, MeshPlot, Series, SeriesStyle};
@@ -26,6 +26,10 @@ struct Params {
     half_width: f64,
     /// Friction angles of the study (degrees).
     friction_angles: Vec<f64>,
+    /// x axis of the non-associated study (the psi = 0 runs and their associated twins, before
+    /// [`NONASSOCIATED_CELL_SCALE`]); absent: the scene's own. See the scene file for why.
+    #[serde(default)]
+    nonassociated_x: Option<Axis>,
 }
 
 /// Prandtl's bearing capacity factor N_c(phi), phi in degrees.
@@ -307,12 +311,14 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     // the long ones): the study runs above, the coarser levels of the convergence study, and the
     // two T3 patterns of the locking comparison.
     let study_scenes = tasks.iter().map(|&(phi, pol, psi, cells)| {
-        let v = variant(scene, phi, pol, psi, None);
+        let mut v = variant(scene, phi, pol, psi, None);
         if cells == 1.0 {
-            v
-        } else {
-            super::refined(&v, cells)
+            return v;
         }
+        if let (Some(ax), MeshSpec::Rectangle { x, .. }) = (&prm.nonassociated_x, &mut v.mesh) {
+            *x = ax.clone();
+        }
+        super::refined(&v, cells)
     });
     let coarse_scenes = CONVERGENCE_SCALES
         .iter()
@@ -544,8 +550,10 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         name: "convergence".into(),
         caption: format!(
             "Relative error of q_u / c against 2 + pi under refinement (phi = 0, inscribed 24-gon, \
-             T6; cells scaled by 1/2, 3/4 and 1 of the validation mesh). Observed order {order:.2}: \
-             the mesh error is positive and still far from the polygon's own -0.86 %."
+             T6; cells scaled by 1/2, 3/4 and 1 of the validation mesh, the same grading). Observed \
+             order {order:.2} against 2 + pi; the inscribed polygon's own limit lies 0 to 0.86 % \
+             below 2 + pi, so this order overstates the mesh's as the error nears that gap (the \
+             bench's finer levels of the same family measure the rest)."
         ),
         plot: Plot::Chart(Figure {
             title: "Prandtl footing (phi = 0): capacity error under refinement".into(),
