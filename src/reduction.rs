@@ -11,7 +11,8 @@
 
 use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
 use crate::lcp::{
-    restart_on_ray, solve_lemke_warm, Lcp, LcpSolution, LcpStatus, LemkeSettings, RayReport,
+    restart_on_ray, solve_lemke_continued, solve_lemke_warm, Lcp, LcpSolution, LcpStatus,
+    LemkeSettings, RayReport,
 };
 use faer::Mat;
 
@@ -103,6 +104,13 @@ impl ColumnCache {
 /// primal-dual active-set iteration predicts from that guess (the answer is always Lemke's),
 /// restarts with other covering vectors after a ray of a non-PSD M (at most
 /// `strategy.restarts`, [`restart_on_ray`]), and recovers du = K^-1 (q + Phi dl).
+///
+/// `previous`: the conditions and the solution of an earlier pass of the same increment (the same
+/// q and conditions). If that pass solved and its conditions are among `incl`, its M entries are
+/// copied instead of formed again, and Lemke continues from its final basis with the added
+/// conditions' w basic ([`solve_lemke_continued`]) instead of the warm start from `guess`
+/// (unless a predictor is asked for).
+#[allow(clippy::too_many_arguments)]
 pub fn solve_increment(
     stiff: &Stiffness,
     q: &[f64],
@@ -111,6 +119,7 @@ pub fn solve_increment(
     guess: &[bool],
     strategy: LcpStrategy,
     cache: &mut ColumnCache,
+    previous: Option<(&[usize], &ReducedSolution)>,
 ) -> ReducedSolution {
     let settings = strategy.lemke;
     let map = &stiff.map;
@@ -127,23 +136,48 @@ pub fn solve_increment(
                 .collect()
         })
         .collect();
-    let mut m = Mat::<f64>::zeros(k, k);
-    for (j, &cj) in incl.iter().enumerate() {
-        let xj = &cache.x[cj];
-        for (mij, row) in m.col_as_slice_mut(j).iter_mut().zip(&c_free) {
-            *mij = -row.iter().map(|&(f, v)| v * xj[f]).sum::<f64>();
-        }
-    }
-    let block_of = cs.block_index();
     let mut position = vec![usize::MAX; cs.len()];
     for (i, &c) in incl.iter().enumerate() {
         position[c] = i;
     }
+    // The earlier pass, if it solved and all its conditions are still in: old_rows[a] is the
+    // row here of its row a, was[i] the earlier row of row i (usize::MAX: a new condition).
+    let carried = previous.and_then(|(pi, ps)| {
+        let basis = ps.lcp.basis.as_ref()?;
+        let old_rows: Option<Vec<usize>> = pi
+            .iter()
+            .map(|&c| Some(position[c]).filter(|&i| i != usize::MAX))
+            .collect();
+        Some((old_rows?, ps, basis))
+    });
+    let mut was = vec![usize::MAX; k];
+    if let Some((old_rows, ..)) = &carried {
+        for (a, &i) in old_rows.iter().enumerate() {
+            was[i] = a;
+        }
+    }
+    let mut m = Mat::<f64>::zeros(k, k);
+    for (j, &cj) in incl.iter().enumerate() {
+        let xj = &cache.x[cj];
+        let old = carried
+            .as_ref()
+            .filter(|_| was[j] != usize::MAX)
+            .map(|(_, ps, _)| ps.problem.m.col_as_slice(was[j]));
+        for (i, (mij, row)) in m.col_as_slice_mut(j).iter_mut().zip(&c_free).enumerate() {
+            *mij = match old {
+                Some(col) if was[i] != usize::MAX => col[was[i]],
+                _ => -row.iter().map(|&(f, v)| v * xj[f]).sum::<f64>(),
+            };
+        }
+    }
+    let block_of = cs.block_index();
     for (i, &ci) in incl.iter().enumerate() {
         let b = &cs.blocks[block_of[ci]];
         for cj in b.start..b.start + b.len {
-            if position[cj] != usize::MAX {
-                m[(i, position[cj])] += cs.u_entry(&block_of, ci, cj);
+            let j = position[cj];
+            // A copied entry has its U term already.
+            if j != usize::MAX && (was[i] == usize::MAX || was[j] == usize::MAX) {
+                m[(i, j)] += cs.u_entry(&block_of, ci, cj);
             }
         }
     }
@@ -162,11 +196,13 @@ pub fn solve_increment(
         }
     }
     let lcp = Lcp { m, q: qz };
-    let first = if strategy.predictor_iterations > 0 && k > 0 {
-        let iterations = strategy.predictor_iterations;
-        crate::lcp::pdas::solve_pdas_lemke(&lcp, settings, Some(guess), iterations).0
-    } else {
-        solve_lemke_warm(&lcp, settings, guess)
+    let first = match &carried {
+        _ if strategy.predictor_iterations > 0 && k > 0 => {
+            let iterations = strategy.predictor_iterations;
+            crate::lcp::pdas::solve_pdas_lemke(&lcp, settings, Some(guess), iterations).0
+        }
+        Some((old_rows, _, basis)) => solve_lemke_continued(&lcp, settings, basis, old_rows, guess),
+        None => solve_lemke_warm(&lcp, settings, guess),
     };
     let (sol, ray) = restart_on_ray(&lcp, settings, first, strategy.restarts);
     let dl: Vec<f64> = if sol.status == LcpStatus::Solved {

@@ -24,6 +24,11 @@ pub struct SolverSettings {
     /// Keep the columns K^-1 Phi of the conditions across passes and increments
     /// ([`ColumnCache`]); `false` solves them again in every increment, as the paper does.
     pub cache_columns: bool,
+    /// In a later screening pass, continue Lemke from the last pass's final basis (the added
+    /// conditions' w basic) and copy the last pass's M entries ([`solve_increment`]'s
+    /// `previous`), instead of a warm start from the last pass's active set, which factors its
+    /// M_GG anew. The same LCPs either way, so the same answers where they are unique.
+    pub continue_passes: bool,
     /// Primal-dual active-set iterations that refine that guess before Lemke starts from it
     /// (0: off, the default: when its set makes the warm start fail, the cold fallback can end
     /// on a numerically false ray on large footing LCPs). Only a predictor: Lemke still solves
@@ -59,6 +64,7 @@ impl Default for SolverSettings {
             screening: true,
             warm_start: true,
             cache_columns: true,
+            continue_passes: true,
             predictor_iterations: 0,
             screen_per_block: 1,
             max_passes: 50,
@@ -318,6 +324,7 @@ impl Analysis {
         let mut pivots = 0;
         let mut restarts = 0;
         let mut passes = 0;
+        let mut previous: Option<(Vec<usize>, crate::reduction::ReducedSolution)> = None;
         loop {
             passes += 1;
             let incl: Vec<usize> = (0..nc).filter(|&i| included[i]).collect();
@@ -343,6 +350,10 @@ impl Analysis {
                     restarts: settings.covering_restarts,
                 },
                 &mut self.columns,
+                previous
+                    .as_ref()
+                    .filter(|_| settings.continue_passes && settings.warm_start)
+                    .map(|(pi, ps)| (pi.as_slice(), ps)),
             );
             each_lcp(passes, &sol.problem, &sol.lcp);
             pivots += sol.lcp.pivots;
@@ -414,6 +425,7 @@ impl Analysis {
             record.certified = record.feasibility >= -settings.feasibility_tolerance
                 && record.equilibrium <= settings.equilibrium_tolerance;
             if violated && passes < settings.max_passes {
+                previous = Some((incl, sol));
                 continue;
             }
             if !record.certified {

@@ -333,32 +333,60 @@ fn associated_collapse_ray_is_a_proof() {
     assert_eq!(an.factor, 1.0);
 }
 
-/// The column cache changes no result: the Hill cylinder to 1.3 k with K^-1 Phi reused across
-/// passes and increments and with every column solved again in each increment give the same
-/// displacements to round-off (the same LCPs, only their columns come from the cache).
-#[test]
-fn column_cache_changes_no_result() {
+/// The Hill cylinder to 1.3 k with `a` and with `b`: the same displacements to round-off (the
+/// same LCPs, solved along other paths), and at least one increment of `a` with more than one
+/// screening pass (where the continuation of the passes acts).
+fn same_hill_path(
+    a: &epcontact::stepping::SolverSettings,
+    b: &epcontact::stepping::SolverSettings,
+) {
     let (scene, path) = reference_scene("hill-cylinder").unwrap();
-    let run = |cache_columns: bool| {
+    let run = |st: &epcontact::stepping::SolverSettings| {
         let (_, model) = scene.build(&path).unwrap();
         let mut an = epcontact::stepping::Analysis::new(model).unwrap();
-        let st = epcontact::stepping::SolverSettings {
-            cache_columns,
-            ..Default::default()
-        };
         for f in [0.8, 1.0, 1.2, 1.3] {
-            assert!(an.step(f, &st).ok(), "cache {cache_columns}, factor {f}");
+            assert!(an.step(f, st).ok(), "{st:?}, factor {f}");
         }
-        an.u
+        let passes = an.history.iter().map(|h| h.passes).max().unwrap_or(0);
+        (an.u, passes)
     };
-    let (a, b) = (run(true), run(false));
-    let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    let diff = a
+    let ((ua, passes), (ub, _)) = (run(a), run(b));
+    assert!(passes > 1, "{passes}");
+    let scale = ua.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let diff = ua
         .iter()
-        .zip(&b)
+        .zip(&ub)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
     assert!(
         scale > 0.0 && diff <= 1e-12 * scale,
         "diff {diff:e} of {scale:e}"
+    );
+}
+
+/// The column cache changes no result: K^-1 Phi reused across passes and increments, or every
+/// column solved again in each increment (only the columns' source differs).
+#[test]
+fn column_cache_changes_no_result() {
+    let on = epcontact::stepping::SolverSettings::default();
+    same_hill_path(
+        &on,
+        &epcontact::stepping::SolverSettings {
+            cache_columns: false,
+            ..on.clone()
+        },
+    );
+}
+
+/// Continuing Lemke across the screening passes (from the last pass's basis, M's entries
+/// copied) changes no result against a warm start of every pass from the last pass's active set.
+#[test]
+fn pass_continuation_changes_no_result() {
+    let on = epcontact::stepping::SolverSettings::default();
+    same_hill_path(
+        &on,
+        &epcontact::stepping::SolverSettings {
+            continue_passes: false,
+            ..on.clone()
+        },
     );
 }

@@ -95,6 +95,7 @@ const UNIT: usize = usize::MAX;
 /// the nonbasic w's (one per basic z, plus one for z0), are stored densely, one "slot" each. Every
 /// product with B^-1 and every pivot therefore costs O(m s) for s stored columns instead of
 /// O(m^2): on the footing LCPs s is about half of m.
+#[derive(Debug, Clone)]
 struct Inverse {
     n: usize,
     /// Slot k holds column `slot_col[k]` of B^-1 in `g[k n..(k + 1) n]` (UNIT: the slot is free).
@@ -145,6 +146,53 @@ impl Inverse {
         self.slot_col[k] = UNIT;
         self.free.push(k);
         self.slot[c] = UNIT;
+    }
+
+    /// The inverse of this basis extended to a larger LCP (M of order m) whose rows `old_rows`
+    /// are this basis's rows with the same entries of M and q, with w basic in every other row.
+    /// In the order (old rows, new rows) the new basis is [[B, 0], [X, I]], X the new rows of the
+    /// old basic columns (X_ir = -M_ij for z_j basic in row r, 0 for a basic w), so its inverse
+    /// is [[B^-1, 0], [-X B^-1, I]]: every unit column stays one, and a stored column c gains the
+    /// new entries sum_r M_ij(r) (B^-1)_rc over the rows r with a basic z_j(r), one product.
+    /// None if z0 is basic (a basis that did not end solved).
+    fn extended(&self, m: &faer::Mat<f64>, old_rows: &[usize]) -> Option<Inverse> {
+        let (n0, n) = (self.n, m.nrows());
+        assert_eq!(old_rows.len(), n0, "one new row per old row");
+        if self.basis.contains(&(2 * n0)) {
+            return None;
+        }
+        let mut out = Inverse::identity(n);
+        let mut is_old = vec![false; n];
+        for (r, &v) in self.basis.iter().enumerate() {
+            out.basis[old_rows[r]] = if v < n0 {
+                old_rows[v]
+            } else {
+                n + old_rows[v - n0]
+            };
+            is_old[old_rows[r]] = true;
+        }
+        let new_rows: Vec<usize> = (0..n).filter(|&i| !is_old[i]).collect();
+        let z_rows: Vec<(usize, usize)> = (0..n0)
+            .filter(|&r| self.basis[r] >= n0)
+            .map(|r| (r, old_rows[self.basis[r] - n0]))
+            .collect();
+        let cols: Vec<(usize, &[f64])> = self.columns().collect();
+        let x = faer::Mat::from_fn(new_rows.len(), z_rows.len(), |a, b| {
+            m[(new_rows[a], z_rows[b].1)]
+        });
+        let g = faer::Mat::from_fn(z_rows.len(), cols.len(), |a, b| cols[b].1[z_rows[a].0]);
+        let xg = &x * &g;
+        for (b, &(c, col)) in cols.iter().enumerate() {
+            let k = out.alloc(old_rows[c]);
+            let dst = &mut out.g[k * n..(k + 1) * n];
+            for (&r, &v) in old_rows.iter().zip(col) {
+                dst[r] = v;
+            }
+            for (a, &i) in new_rows.iter().enumerate() {
+                dst[i] = xg[(a, b)];
+            }
+        }
+        Some(out)
     }
 
     /// The stored columns: (column index, values).
@@ -540,8 +588,24 @@ fn finish(lcp: &Lcp, z: Vec<f64>, status: LcpStatus, pivots: usize) -> LcpSoluti
         status,
         pivots,
         certificate: cert,
+        basis: None,
     }
 }
+
+/// [`finish`] for a path that ended with the basis of `wk`, kept in the solution if it is solved.
+fn finish_basis(lcp: &Lcp, wk: &mut Work, status: LcpStatus, pivots: usize) -> LcpSolution {
+    let mut sol = finish(lcp, wk.z(), status, pivots);
+    if sol.status == LcpStatus::Solved {
+        sol.basis = Some(Basis(std::mem::replace(&mut wk.inv, Inverse::identity(0))));
+    }
+    sol
+}
+
+/// The final basis of a solved Lemke path, B^-1 in the structured form of its pivots: what a
+/// larger LCP that contains this one as its leading rows continues from
+/// ([`solve_lemke_continued`]).
+#[derive(Debug, Clone)]
+pub struct Basis(Inverse);
 
 /// Solves the LCP (M, q) by Lemke's method with covering vector d (paper eq. 50, 61-62).
 ///
@@ -579,7 +643,11 @@ pub fn solve_lemke(lcp: &Lcp, settings: &LemkeSettings) -> LcpSolution {
     }
     // Trivial case (q >= 0): z = 0.
     if lcp.q.iter().all(|&x| x >= 0.0) {
-        return finish(lcp, vec![0.0; n], LcpStatus::Solved, 0);
+        let mut sol = finish(lcp, vec![0.0; n], LcpStatus::Solved, 0);
+        if sol.status == LcpStatus::Solved {
+            sol.basis = Some(Basis(Inverse::identity(n)));
+        }
+        return sol;
     }
 
     let mut wk = Work {
@@ -689,7 +757,7 @@ fn complementary_pivots(
         match next {
             None => {
                 wk.refine(&lcp.q, 3);
-                return finish(lcp, wk.z(), LcpStatus::Solved, pivots);
+                return finish_basis(lcp, wk, LcpStatus::Solved, pivots);
             }
             Some(e) => entering = e,
         }
@@ -712,12 +780,60 @@ pub fn solve_lemke_warm(lcp: &Lcp, settings: &LemkeSettings, guess: &[bool]) -> 
     if g.is_empty() || settings.covering.is_some() {
         return solve_lemke(lcp, settings);
     }
-    match warm(lcp, settings, &g) {
+    or_cold(lcp, settings, warm(lcp, settings, &g))
+}
+
+/// A warm or continued start's solution if it solved, else the cold start (pivots of both).
+fn or_cold(lcp: &Lcp, settings: &LemkeSettings, start: Option<LcpSolution>) -> LcpSolution {
+    match start {
         Some(sol) if sol.status == LcpStatus::Solved => sol,
         other => {
             let mut cold = solve_lemke(lcp, settings);
             cold.pivots += other.map_or(0, |s| s.pivots);
             cold
+        }
+    }
+}
+
+/// Lemke's method continued from `prev`, the final basis of a solved LCP whose rows are the rows
+/// `old_rows` of `lcp` with the same entries of M and q: a later screening pass of the same
+/// increment, which added the conditions in the other rows. The start basis is `prev` with w
+/// basic in the new rows ([`Inverse::extended`]: one product instead of the warm start's LU of
+/// M_GG); from there the method goes on as [`solve_lemke_warm`] does from its guess. If that
+/// path does not solve within m + 1 pivots (its covering vector B 1 need not be positive, so it
+/// can end on a ray that proves nothing), the warm start from `guess` follows, with its cold fallback; the
+/// pivots of every attempt are counted.
+///
+/// # Panics
+/// If `old_rows` does not have one entry per row of `prev`.
+pub fn solve_lemke_continued(
+    lcp: &Lcp,
+    settings: &LemkeSettings,
+    prev: &Basis,
+    old_rows: &[usize],
+    guess: &[bool],
+) -> LcpSolution {
+    if settings.covering.is_some() {
+        return solve_lemke(lcp, settings);
+    }
+    // Capped at m + 1 pivots: the lexicographic rule does not rule out cycling from this start
+    // (its rows of B^-1 need not be lexicographically positive), and on the Hill cylinder's
+    // collapse bisection three such paths ran into the 100 (m + 1) limit. Measured: the solved
+    // continuations took at most 0.67 (m + 1) pivots (Hill, rock, Hertz, the phi = 30 footing).
+    let capped = LemkeSettings {
+        max_pivots: Some(settings.pivot_limit(lcp.q.len()).min(lcp.q.len() + 1)),
+        ..settings.clone()
+    };
+    let start = prev
+        .0
+        .extended(&lcp.m, old_rows)
+        .and_then(|inv| from_basis(lcp, &capped, inv));
+    match start {
+        Some(sol) if sol.status == LcpStatus::Solved => sol,
+        other => {
+            let mut warm = solve_lemke_warm(lcp, settings, guess);
+            warm.pivots += other.map_or(0, |s| s.pivots);
+            warm
         }
     }
 }
@@ -842,15 +958,23 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
             col[i] = -prod_ng[(a, b)];
         }
     }
+    from_basis(lcp, settings, binv)
+}
+
+/// Lemke's method from a complementary start basis `binv` (z0 not basic): the answer if its
+/// basic solution is feasible, otherwise z0 enters with the covering vector d = B 1 (so that
+/// B^-1 d = 1) and the complementary pivots follow. None on a non-finite first pivot.
+fn from_basis(lcp: &Lcp, settings: &LemkeSettings, binv: Inverse) -> Option<LcpSolution> {
+    let n = lcp.q.len();
     // d = B 1: the columns of the basic variables summed.
     let mut d = vec![0.0; n];
-    for i in 0..n {
-        if in_g[i] != usize::MAX {
-            for (dr, mv) in d.iter_mut().zip(lcp.m.col_as_slice(i)) {
+    for &v in &binv.basis {
+        if v < n {
+            d[v] += 1.0;
+        } else {
+            for (dr, mv) in d.iter_mut().zip(lcp.m.col_as_slice(v - n)) {
                 *dr -= mv;
             }
-        } else {
-            d[i] += 1.0;
         }
     }
     let (mut b, mut rownorm) = (vec![0.0; n], vec![0.0; n]);
@@ -870,14 +994,14 @@ fn warm(lcp: &Lcp, settings: &LemkeSettings, g: &[usize]) -> Option<LcpSolution>
         rownorm,
     };
     let limit = settings.pivot_limit(n);
-    // Feasible already: the guessed active set is the answer.
+    // Feasible already: the start basis is the answer.
     let q_scale = lcp.q.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     if wk.b.iter().all(|&x| x >= -1e-14 * q_scale) {
         for x in wk.b.iter_mut() {
             *x = x.max(0.0);
         }
         wk.refine(&lcp.q, 3);
-        let sol = finish(lcp, wk.z(), LcpStatus::Solved, 0);
+        let sol = finish_basis(lcp, &mut wk, LcpStatus::Solved, 0);
         return (sol.status == LcpStatus::Solved).then_some(sol);
     }
     // z0 enters with the transformed covering column B^-1 d = 1.
@@ -1119,6 +1243,56 @@ mod tests {
         let stored = wk.inv.columns().count();
         let nonbasic_w = (0..n).filter(|c| !wk.inv.basis.contains(c)).count();
         assert_eq!(stored, nonbasic_w);
+    }
+
+    /// A screening pass adds rows 1 and 3 (violated) to a solved LCP of rows 0, 2, 4: the extended
+    /// basis inverse equals the dense inverse of its basis matrix, and the continued path ends at
+    /// the cold start's solution (unique: M is a P-matrix, strictly diagonally dominant).
+    #[test]
+    fn continued_basis_extends_the_inverse_and_solves() {
+        let n = 5;
+        let m = Mat::from_fn(n, n, |i, j| {
+            if i == j {
+                5.0
+            } else {
+                (((i + j) * 3 + i * j) % 4) as f64 * 0.5 - 0.75
+            }
+        });
+        let q = vec![-1.0, -2.0, 0.5, -0.7, -3.0];
+        let old_rows = [0, 2, 4];
+        let small = Lcp {
+            m: Mat::from_fn(3, 3, |a, b| m[(old_rows[a], old_rows[b])]),
+            q: old_rows.iter().map(|&i| q[i]).collect(),
+        };
+        let first = solve_lemke(&small, &LemkeSettings::default());
+        assert_eq!(first.status, LcpStatus::Solved);
+        let basis = first.basis.expect("a solved path keeps its basis");
+        let inv = basis.0.extended(&m, &old_rows).expect("z0 is not basic");
+        let bm = Mat::from_fn(n, n, |i, k| match inv.basis[k] {
+            v if v < n => f64::from(u8::from(i == v)),
+            v => -m[(i, v - n)],
+        });
+        let mut dense = Mat::<f64>::identity(n, n);
+        faer::linalg::solvers::Solve::solve_in_place(&bm.partial_piv_lu(), dense.as_mut());
+        for i in 0..n {
+            for c in 0..n {
+                let diff = (inv.entry(i, c) - dense[(i, c)]).abs();
+                assert!(diff < 1e-12, "B^-1[{i},{c}]: {diff}");
+            }
+        }
+        let lcp = Lcp { m, q };
+        let cold = solve_lemke(&lcp, &LemkeSettings::default());
+        let cont = solve_lemke_continued(
+            &lcp,
+            &LemkeSettings::default(),
+            &basis,
+            &old_rows,
+            &[false; 5],
+        );
+        assert_eq!(cont.status, LcpStatus::Solved);
+        for (a, b) in cont.z.iter().zip(&cold.z) {
+            assert!((a - b).abs() < 1e-12, "{:?} vs {:?}", cont.z, cold.z);
+        }
     }
 
     /// Warm starts from every guess of the active set give the cold start's (unique) solution

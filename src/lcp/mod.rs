@@ -9,7 +9,10 @@ pub mod lemke;
 pub mod pdas;
 
 pub use certificate::Certificate;
-pub use lemke::{restart_on_ray, solve_lemke, solve_lemke_warm, LemkeSettings, RayReport};
+pub use lemke::{
+    restart_on_ray, solve_lemke, solve_lemke_continued, solve_lemke_warm, Basis, LemkeSettings,
+    RayReport,
+};
 
 use faer::Mat;
 
@@ -106,6 +109,9 @@ pub struct LcpSolution {
     pub pivots: usize,
     /// Residuals computed from the original M and q.
     pub certificate: Certificate,
+    /// Lemke's final basis when it solved (what a later screening pass continues from), else
+    /// None.
+    pub basis: Option<lemke::Basis>,
 }
 
 #[cfg(test)]
