@@ -807,14 +807,14 @@ mod tests {
     /// Newton and the LCP path solve the same discrete problem, so their answers agree up to the
     /// error Newton's tolerance allows: |u_N - u| <= |K_t^-1| |R| <= cond(K_t) tol |u|, with
     /// cond(K_t) at most 1.6e4 at the LCP answers of the increments below (cond_inf, measured on
-    /// the footing mesh here). Measured agreement: 3e-15.
+    /// the former, ungraded footing mesh). Measured agreement: 3e-15.
     const AGREEMENT: f64 = 2e4 * 1e-8;
 
     /// The coarse footing (level 0.25, displacement control): every increment Newton converges
     /// gives the LCP path's displacements and footing load; the elastic ones take one
     /// iteration (the predictor linearizes the prescribed increment). Newton stops early on this
     /// mesh, graded toward the footing edge (measured: increment 8 of 15, the iteration limit of
-    /// 30 with the residual stalled at 5e-4 while the edge's active set cycles; on the former,
+    /// 30 with the residual stalled at 5e-4; on the former,
     /// ungraded mesh it went on to the plateau, increment 14), which must not come before
     /// increment 7.
     #[test]

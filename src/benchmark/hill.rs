@@ -367,6 +367,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             value_label: "sum of plastic multipliers".into(),
             x_label: "x (m)".into(),
             y_label: "y (m)".into(),
+            log_scale: false,
         }]),
     });
     out.tables.push(curve);

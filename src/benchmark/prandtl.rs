@@ -263,9 +263,11 @@ fn mesh_plot(run: &FootingRun, title: &str) -> MeshPlot {
             .map(|e| [e.nodes[0], e.nodes[1], e.nodes[2]])
             .collect(),
         value: run.plastic.clone(),
-        value_label: "sum of plastic multipliers".into(),
+        value_label: "sum of plastic multipliers (log scale)".into(),
         x_label: "x (m)".into(),
         y_label: "y (m)".into(),
+        // The multipliers span decades: largest at the footing edge, where the mesh is graded.
+        log_scale: true,
     }
 }
 
@@ -627,7 +629,10 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     });
     out.figures.push(FigureOut {
         name: "locking_plastic_zones".into(),
-        caption: "Plastic zones at the last settlement for the three element types.".into(),
+        caption: "Plastic zones at the last settlement for the three element types (logarithmic \
+                  colour scale: the multipliers concentrate at the footing edge, the centre of \
+                  Prandtl's fan; grey is elastic)."
+            .into(),
         plot: Plot::Mesh(panels),
     });
     out.notes.push(

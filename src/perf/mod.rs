@@ -562,7 +562,9 @@ fn write_all(
            again in every increment, cold Lemke each increment: the paper as written); `fast` = \
            the defaults (screening by the trial margin, so M is formed only for the conditions \
            that can become active; K^-1 Phi columns kept across passes and increments; warm \
-           start from the last active set). Both use the same Lemke, which stores only the \
+           start from the last active set; a later screening pass continues Lemke from the \
+           last pass's final basis, extended by the added conditions, and copies its M \
+           entries). Both use the same Lemke, which stores only the \
            columns of B^-1 that are not unit vectors (those of the basic z's and z0), so a pivot \
            costs O(m s) for s stored columns; `pdas` = `fast` with \
            `predictor_iterations: {pdas}`: each screened LCP is first solved by the primal-dual \
@@ -822,7 +824,11 @@ fn write_all(
            tangent is nonsymmetric, or there is no return mapping), and a singular tangent is a \
            failure (no regularization, no fallback to another stiffness). It has no increment \
            cutting: it runs the LCP path's schedule, so both solve the same increments, and the \
-           first increment that fails stops the run.\n\
+           first increment that fails stops the run. On the footing's mesh, graded toward the \
+           footing edge, it stops at its iteration limit before the plateau on every level but \
+           the coarsest, the residual stalled at 5e-4 to 0.14 (on the former, ungraded mesh \
+           it went on to the plateau), so `fast` and `newton` cannot be compared at the \
+           footing's 0.5 % error.\n\
          - The footing's finest `fast` level has {finest} free dofs, not the issue's 20,000: every \
            increment's Lemke path has about as many pivots as the plastic zone has active \
            planes, and each pivot costs O(m s) (m conditions in the LCP, s basic multipliers, \
@@ -920,5 +926,5 @@ fn machine() -> String {
         .map_or("unknown".into(), |kb| {
             format!("{:.1} GiB", kb / 1024.0 / 1024.0)
         });
-    format!("- nproc: {nproc}\n- CPU: {cpu}\n- memory: {mem}\n- build: `cargo build --profile ci` (release + debug assertions + overflow checks)")
+    format!("- nproc: {nproc}\n- CPU: {cpu}\n- memory: {mem}\n- build: `cargo build --profile ci` (release + debug assertions + overflow checks), `target-cpu=native` (`.cargo/config.toml`)")
 }

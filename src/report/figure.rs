@@ -87,6 +87,9 @@ pub struct MeshPlot {
     pub value_label: String,
     pub x_label: String,
     pub y_label: String,
+    /// Colours by the logarithm of the value (for values that span decades, such as plastic
+    /// multipliers near a singularity); the values must then be positive or 0.
+    pub log_scale: bool,
 }
 
 /// Errors of figure drawing; every message names the output file.
@@ -892,23 +895,33 @@ fn colormap(t: f64) -> RGBColor {
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 
-/// Value range of nonzero finite values, if any.
+/// Value range of nonzero finite values, if any, and whether colours follow their logarithm.
 #[derive(Debug, Clone, Copy)]
 struct ValueRange {
     min: f64,
     max: f64,
+    log: bool,
 }
 
 impl ValueRange {
+    /// Position of v in the colour map, 0 at min and 1 at max (linear or logarithmic).
+    fn position(&self, v: f64) -> f64 {
+        if self.max <= self.min {
+            0.5
+        } else if self.log {
+            (v / self.min).ln() / (self.max / self.min).ln()
+        } else {
+            (v - self.min) / (self.max - self.min)
+        }
+    }
+
     fn color(&self, v: f64) -> RGBColor {
         if v == 0.0 {
             ZERO_COLOR
         } else if !v.is_finite() {
             WHITE
-        } else if self.max > self.min {
-            colormap((v - self.min) / (self.max - self.min))
         } else {
-            colormap(0.5)
+            colormap(self.position(v))
         }
     }
 }
@@ -967,11 +980,21 @@ fn check_mesh(plot: &MeshPlot, path: &Path, which: &str) -> Result<MeshInfo, Fig
         if v == 0.0 {
             has_zero = true;
         } else if v.is_finite() {
+            if plot.log_scale && v < 0.0 {
+                return Err(invalid(format!(
+                    "value {v} on a logarithmic colour scale (needs values > 0, or 0 for elastic)"
+                )));
+            }
             range = Some(match range {
-                None => ValueRange { min: v, max: v },
+                None => ValueRange {
+                    min: v,
+                    max: v,
+                    log: plot.log_scale,
+                },
                 Some(r) => ValueRange {
                     min: r.min.min(v),
                     max: r.max.max(v),
+                    ..r
                 },
             });
         }
@@ -1092,7 +1115,11 @@ fn draw_mesh_area(
         / tris.len().max(1) as f64
         * scale;
     let draw_edges = mean_edge >= 5.0;
-    let vr = range.unwrap_or(ValueRange { min: 0.0, max: 0.0 });
+    let vr = range.unwrap_or(ValueRange {
+        min: 0.0,
+        max: 0.0,
+        log: false,
+    });
     chart
         .draw_series(
             tris.iter()
@@ -1188,17 +1215,19 @@ fn draw_colorbar(area: &Area, range: Option<ValueRange>, has_zero: bool, label: 
             BLACK.stroke_width(1),
         ))
         .map_err(de)?;
-        let to_px = |v: f64| {
-            if r.max > r.min {
-                bottom - ((v - r.min) / (r.max - r.min) * f64::from(n)).round() as i32
-            } else {
-                (top + bottom) / 2
-            }
-        };
+        let to_px = |v: f64| bottom - (r.position(v) * f64::from(n)).round() as i32;
         let ticks: Vec<(f64, String)> = if r.max > r.min {
             let target = ((n / 55).clamp(2, 8)) as usize;
-            let axis = linear_axis(r.min, r.max, target);
-            axis.ticks
+            if r.log {
+                // log_axis works in log10 units: its tick positions back to values.
+                let axis = log_axis(r.min.log10(), r.max.log10(), target);
+                axis.ticks
+                    .into_iter()
+                    .map(|(e, text)| (10f64.powf(e), text))
+                    .collect()
+            } else {
+                linear_axis(r.min, r.max, target).ticks
+            }
         } else {
             vec![(r.min, format_sig(r.min, 4))]
         };
@@ -1257,6 +1286,7 @@ fn merge_ranges(infos: &[MeshInfo]) -> Option<ValueRange> {
         .reduce(|a, b| ValueRange {
             min: a.min.min(b.min),
             max: a.max.max(b.max),
+            log: a.log || b.log,
         })
 }
 
@@ -1475,6 +1505,7 @@ mod tests {
             value_label: "equivalent plastic strain [-]".into(),
             x_label: "x [mm]".into(),
             y_label: "y [mm]".into(),
+            log_scale: false,
         }
     }
 
@@ -1570,6 +1601,19 @@ mod tests {
         mesh.value[0] = f64::NAN;
         draw_mesh_png(&mesh, &dir.join("const.png")).unwrap();
         assert!(draw_panels_png(&[], &dir.join("none.png")).is_err());
+        // A logarithmic colour scale draws positive values and refuses a negative one.
+        let mut log = sample_mesh("log", 8, 4, 1.0);
+        log.log_scale = true;
+        log.value
+            .iter_mut()
+            .enumerate()
+            .for_each(|(k, v)| *v = 10f64.powi(k as i32 % 6 - 4));
+        draw_mesh_png(&log, &dir.join("log.png")).unwrap();
+        log.value[3] = -1.0;
+        assert!(matches!(
+            draw_mesh_png(&log, &dir.join("log_negative.png")),
+            Err(FigureError::InvalidInput { .. })
+        ));
         let empty_mesh = MeshPlot {
             nodes: vec![],
             triangles: vec![],
