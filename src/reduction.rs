@@ -173,8 +173,8 @@ pub fn solve_increment(
     let block_of = cs.block_index();
     for (i, &ci) in incl.iter().enumerate() {
         let b = &cs.blocks[block_of[ci]];
-        for cj in b.start..b.start + b.len {
-            let j = position[cj];
+        let block = b.start..b.start + b.len;
+        for (cj, &j) in block.clone().zip(&position[block]) {
             // A copied entry has its U term already.
             if j != usize::MAX && (was[i] == usize::MAX || was[j] == usize::MAX) {
                 m[(i, j)] += cs.u_entry(&block_of, ci, cj);
