@@ -639,7 +639,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         "q_u is the plateau value: the load at the last settlement, far past collapse; \
          plateau_rise_* is its rise over the last increment. In bearing_capacity.csv the \
          nonassociated_psi0 and associated_twin columns are on the half-scale mesh (cells x \
-         0.5), the others on the validation mesh. Polygon codes in p_delta.csv: 0 = inscribed, 1 = circumscribed; \
+         0.5) of the scene's nonassociated_x axis (the former grading, see scene.toml), the \
+         others on the validation mesh. Polygon codes in p_delta.csv: 0 = inscribed, 1 = circumscribed; \
          pattern codes in locking.csv: 0 = ordinary T3, 1 = crossed T3, 2 = T6."
             .into(),
     );

@@ -148,7 +148,7 @@ impl Inverse {
         self.slot[c] = UNIT;
     }
 
-    /// The inverse of this basis extended to a larger LCP (M of order m) whose rows `old_rows`
+    /// The inverse of this basis extended to a larger LCP (M of its order) whose rows `old_rows`
     /// are this basis's rows with the same entries of M and q, with w basic in every other row.
     /// In the order (old rows, new rows) the new basis is [[B, 0], [X, I]], X the new rows of the
     /// old basic columns (X_ir = -M_ij for z_j basic in row r, 0 for a basic w), so its inverse
@@ -602,7 +602,7 @@ fn finish_basis(lcp: &Lcp, wk: &mut Work, status: LcpStatus, pivots: usize) -> L
 }
 
 /// The final basis of a solved Lemke path, B^-1 in the structured form of its pivots: what a
-/// larger LCP that contains this one as its leading rows continues from
+/// larger LCP that contains this one's rows (the same entries of M and q) continues from
 /// ([`solve_lemke_continued`]).
 #[derive(Debug, Clone)]
 pub struct Basis(Inverse);
