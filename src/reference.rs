@@ -53,6 +53,13 @@ pub struct Expected {
     /// Absolute floor of the tolerance.
     #[serde(default)]
     pub abs: f64,
+    /// Absolute floor of the regression check where the default does not fit. The default is
+    /// `abs` for a quantity whose reference is zero (its digits are round-off, such as a patch
+    /// test's error) and 0 otherwise (a physics floor such as a force tolerance in N/m says
+    /// nothing about reproducibility). Set it to 0 for a reference-zero quantity whose value is
+    /// physical, far above round-off.
+    #[serde(default)]
+    pub regression_abs: Option<f64>,
     /// Why this tolerance (from the discretization or the arithmetic).
     pub reason: String,
     /// Citation.
@@ -223,13 +230,15 @@ impl References {
         let mut file = RegressionFile::default();
         for q in computed {
             let value = round_sig(q.value, DIGITS);
-            let floor = self
+            let abs = self
                 .expected
                 .quantity
                 .iter()
                 .find(|e| e.name == q.name)
-                .map_or(0.0, |e| e.abs);
-            let abs = floor;
+                .map_or(0.0, |e| {
+                    e.regression_abs
+                        .unwrap_or(if e.reference == 0.0 { e.abs } else { 0.0 })
+                });
             match self.regression.quantity.iter().find(|r| r.name == q.name) {
                 Some(old) if old.value == value => {}
                 Some(old) => changes.push(format!(
@@ -307,5 +316,51 @@ mod tests {
         assert!(c.pass);
         let c = check("s", "q", Kind::Analytic, 1.0, None, 1.0, 1.0);
         assert!(!c.pass, "a missing quantity never passes");
+    }
+
+    /// The regression floor: the analytic `abs` only for a zero reference (round-off digits),
+    /// 0 for a physics floor of a nonzero reference, and `regression_abs` where it is given.
+    #[test]
+    fn bless_floor_rule() {
+        let dir = std::env::temp_dir().join(format!("epcontact-bless-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let expected = |name: &str, reference: f64, abs: f64, regression_abs: Option<f64>| {
+            Expected {
+                name: name.into(),
+                unit: "1".into(),
+                kind: Kind::Analytic,
+                reference,
+                rel: 0.0,
+                abs,
+                regression_abs,
+                reason: String::new(),
+                source: String::new(),
+                requirement: String::new(),
+            }
+        };
+        let refs = References {
+            dir: dir.clone(),
+            expected: ExpectedFile {
+                quantity: vec![
+                    expected("patch_error", 0.0, 1e-12, None),
+                    expected("force", -5.0, 1.86, None),
+                    expected("rise", 0.0, 0.005, Some(0.0)),
+                ],
+            },
+            regression: RegressionFile::default(),
+        };
+        let computed: Vec<Quantity> = [("patch_error", 3e-16), ("force", -6.5), ("rise", 2.7e-3)]
+            .iter()
+            .map(|&(name, value)| Quantity {
+                name: name.into(),
+                value,
+            })
+            .collect();
+        refs.bless(&computed).unwrap();
+        let text = std::fs::read_to_string(dir.join("regression.toml")).unwrap();
+        let file: RegressionFile = toml::from_str(&text).unwrap();
+        let floors: Vec<f64> = file.quantity.iter().map(|r| r.abs).collect();
+        assert_eq!(floors, [1e-12, 0.0, 0.0]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
