@@ -324,8 +324,8 @@ mod tests {
     fn bless_floor_rule() {
         let dir = std::env::temp_dir().join(format!("epcontact-bless-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let expected = |name: &str, reference: f64, abs: f64, regression_abs: Option<f64>| {
-            Expected {
+        let expected =
+            |name: &str, reference: f64, abs: f64, regression_abs: Option<f64>| Expected {
                 name: name.into(),
                 unit: "1".into(),
                 kind: Kind::Analytic,
@@ -336,8 +336,7 @@ mod tests {
                 reason: String::new(),
                 source: String::new(),
                 requirement: String::new(),
-            }
-        };
+            };
         let refs = References {
             dir: dir.clone(),
             expected: ExpectedFile {
