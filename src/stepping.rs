@@ -27,7 +27,8 @@ pub struct SolverSettings {
     /// In a later screening pass, continue Lemke from the last pass's final basis (the added
     /// conditions' w basic) and copy the last pass's M entries ([`solve_increment`]'s
     /// `previous`), instead of a warm start from the last pass's active set, which factors its
-    /// M_GG anew. The same LCPs either way, so the same answers where they are unique.
+    /// M_GG anew. Only with `warm_start` (a continuation is a warm start). The same LCPs either
+    /// way, so the same answers where they are unique.
     pub continue_passes: bool,
     /// Primal-dual active-set iterations that refine that guess before Lemke starts from it
     /// (0: off, the default: when its set makes the warm start fail, the cold fallback can end
