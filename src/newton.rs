@@ -60,11 +60,13 @@ pub struct NewtonSettings {
     /// Most extra residual evaluations of the line search per iteration (0: plain Newton, the
     /// full step always). The full step is kept when the slope g(1) of the incremental energy
     /// along the direction is at most `line_search_tolerance |g(0)|`; otherwise regula falsi
-    /// seeks |g(alpha)| <= that. Measured on the footing (levels 0.25 / 0.5 / 1): without it
-    /// the first failing increment (a tangent that is not positive definite, after the active
-    /// sets grew far beyond the answer's) is 10 / 11 / 6 of 15, with it 14 / 15 / 14; the LCP
-    /// answer's own tangent is positive definite at every increment of level 0.25. On Hertz it
-    /// costs iterations (levels 0.25 / 1: 9 + 3 / 9 + 4 against 4 + 3 / 8 + 4).
+    /// seeks |g(alpha)| <= that. Measured on the footing's graded mesh (levels 0.25 / 0.5 / 1),
+    /// the first failing increment of 15: without it 2 / 2 / 2 (a tangent that is not positive
+    /// definite, after the active sets grew far beyond the answer's); with 8 evaluations 8 / 12 /
+    /// 12 (the iteration limit: increment 8 of level 0.25 needs 32 iterations); with 20, the
+    /// default, 15 / 12 / 12 (level 0.25 reaches the plateau and stops at its last increment on
+    /// a tangent that is not positive definite). On Hertz it costs iterations (levels 0.25 / 1:
+    /// 7 + 3 / 9 + 4 against 4 + 3 / 8 + 4 without it).
     pub line_search: usize,
     /// See `line_search` (Crisfield's slack, 0.5 here).
     pub line_search_tolerance: f64,
@@ -77,7 +79,7 @@ impl Default for NewtonSettings {
         NewtonSettings {
             tolerance: 1e-8,
             max_iterations: 30,
-            line_search: 8,
+            line_search: 20,
             line_search_tolerance: 0.5,
             lemke: LemkeSettings::default(),
         }
@@ -812,11 +814,9 @@ mod tests {
 
     /// The coarse footing (level 0.25, displacement control): every increment Newton converges
     /// gives the LCP path's displacements and footing load; the elastic ones take one
-    /// iteration (the predictor linearizes the prescribed increment). Newton stops early on this
-    /// mesh, graded toward the footing edge (measured: increment 8 of 15, the iteration limit of
-    /// 30 with the residual stalled at 5e-4; on the former,
-    /// ungraded mesh it went on to the plateau, increment 14), which must not come before
-    /// increment 7.
+    /// iteration (the predictor linearizes the prescribed increment). Newton stops at the
+    /// plateau (measured: increment 15 of 15, a tangent that is not positive definite), which
+    /// must not come before increment 13.
     #[test]
     fn newton_footing_matches_the_lcp_path() {
         assert_eq!(NewtonSettings::default().tolerance, 1e-8);
@@ -848,7 +848,7 @@ mod tests {
                 assert_eq!(rec.iterations, 1, "{f}");
             }
         }
-        assert!(converged >= 7, "{converged}");
+        assert!(converged >= 13, "{converged}");
     }
 
     /// Non-associated flow (psi = 0 at phi = 30) would need a nonsymmetric tangent: refused

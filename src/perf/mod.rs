@@ -825,10 +825,10 @@ fn write_all(
            failure (no regularization, no fallback to another stiffness). It has no increment \
            cutting: it runs the LCP path's schedule, so both solve the same increments, and the \
            first increment that fails stops the run. On the footing's mesh, graded toward the \
-           footing edge, it stops at its iteration limit before the plateau on every level but \
-           the coarsest, the residual stalled at 5e-4 to 0.14 (on the former, ungraded mesh \
-           it went on to the plateau), so `fast` and `newton` cannot be compared at the \
-           footing's 0.5 % error.\n\
+           footing edge, it stops at its iteration limit near collapse on the finer levels (the \
+           table gives the increment and the residual; on the former, ungraded mesh it went on \
+           to the plateau), so `fast` and `newton` cannot be compared at the footing's 0.5 % \
+           error.\n\
          - The footing's finest `fast` level has {finest} free dofs, not the issue's 20,000: every \
            increment's Lemke path has about as many pivots as the plastic zone has active \
            planes, and each pivot costs O(m s) (m conditions in the LCP, s basic multipliers, \
