@@ -351,10 +351,7 @@ impl Analysis {
                     restarts: settings.covering_restarts,
                 },
                 &mut self.columns,
-                previous
-                    .as_ref()
-                    .filter(|_| settings.continue_passes && settings.warm_start)
-                    .map(|(pi, ps)| (pi.as_slice(), ps)),
+                previous.as_ref().map(|(pi, ps)| (pi.as_slice(), ps)),
             );
             each_lcp(passes, &sol.problem, &sol.lcp);
             pivots += sol.lcp.pivots;
@@ -426,7 +423,8 @@ impl Analysis {
             record.certified = record.feasibility >= -settings.feasibility_tolerance
                 && record.equilibrium <= settings.equilibrium_tolerance;
             if violated && passes < settings.max_passes {
-                previous = Some((incl, sol));
+                // Kept (its M and basis) only for a continuation of the next pass.
+                previous = (settings.continue_passes && settings.warm_start).then_some((incl, sol));
                 continue;
             }
             if !record.certified {
