@@ -27,8 +27,10 @@
 //!
 //! Each increment starts with a predictor from the converged state (its tangent, the prescribed
 //! increment linearized) and every step is scaled by a line search on the slope of the
-//! incremental energy ([`NewtonSettings::line_search`]); the schedule is that of the LCP path
-//! (no increment cutting), so both solve the same increments.
+//! incremental energy ([`NewtonSettings::line_search`]). [`Analysis::step_newton`] solves the
+//! increment it is given (the LCP path's schedule, so both solve the same increments);
+//! [`Analysis::step_newton_cutting`] adds the conventional remedy of a failed increment, retrying
+//! it in ever smaller sub-increments ([`NewtonSettings::cuts`]).
 //!
 //! Summed over the points, equilibrium and the local conditions are exactly the increment's
 //! system K du - Phi dl = q, v = d - C du + U dl (eq. 43-46): Newton and the LCP path solve the
@@ -72,6 +74,14 @@ pub struct NewtonSettings {
     pub line_search_tolerance: f64,
     /// Lemke's settings for the return mapping of each point.
     pub lemke: LemkeSettings,
+    /// Increment cutting, the conventional remedy of a failed increment
+    /// ([`Analysis::step_newton_cutting`]; [`Analysis::step_newton`] never cuts): the rest of
+    /// the way is retried in 2, 4, ..., 2^`cuts` equal sub-increments. 0: the first failed
+    /// increment stops the run. Default 6 (up to 64 sub-increments). Measured on the footing's
+    /// T10 mesh, where without cutting Newton stops near collapse on every level (at its
+    /// iteration limit or on a tangent that is not positive definite): levels 0.25 / 0.5 / 1
+    /// reach the last settlement with at most 1 / 4 / 5 halvings of an increment.
+    pub cuts: usize,
 }
 
 impl Default for NewtonSettings {
@@ -82,6 +92,7 @@ impl Default for NewtonSettings {
             line_search: 20,
             line_search_tolerance: 0.5,
             lemke: LemkeSettings::default(),
+            cuts: 6,
         }
     }
 }
@@ -403,6 +414,32 @@ impl Analysis {
         }
         self.newton_history.push(rec.clone());
         rec
+    }
+
+    /// [`Analysis::step_newton`] with increment cutting: if the increment fails (iteration limit,
+    /// a tangent that is not positive definite, a failed return mapping), the rest of the way to
+    /// `to` is retried from the last converged state in 2, 4, ..., 2^`settings.cuts` equal
+    /// sub-increments (the state is unchanged by a failed increment). Every attempt stays in
+    /// [`Analysis::newton_history`], the failed ones as failed. An unsupported model is not
+    /// retried. Returns the last record and the number of halvings used.
+    pub fn step_newton_cutting(
+        &mut self,
+        to: f64,
+        settings: &NewtonSettings,
+    ) -> (NewtonRecord, usize) {
+        let mut rec = self.step_newton(to, settings);
+        let mut cuts = 0;
+        while cuts < settings.cuts && !rec.ok() && rec.status != NewtonStatus::Unsupported {
+            cuts += 1;
+            let (from, pieces) = (self.factor, 1usize << cuts);
+            for k in 1..=pieces {
+                rec = self.step_newton(from + (to - from) * k as f64 / pieces as f64, settings);
+                if !rec.ok() {
+                    break;
+                }
+            }
+        }
+        (rec, cuts)
     }
 
     /// The iterations of [`Analysis::step_newton`]: the converged du and iterate, or why not.
@@ -849,6 +886,54 @@ mod tests {
             }
         }
         assert!(converged >= 13, "{converged}");
+    }
+
+    /// Increment cutting on the coarse footing: where a full increment fails near collapse,
+    /// halves (or smaller pieces) converge, the failed attempt stays in the history, and the run
+    /// reaches the last settlement (measured: the increment to 0.05 b fails and converges in 2
+    /// halves, 17 attempts in all). The final load is that of the LCP path to 1 %: sub-increments
+    /// change the path of a path-dependent problem (measured 5e-4), and the load still rises
+    /// 1.05 % over the last increment of the plateau (6.096 to 6.160), which bounds how far two
+    /// paths that both reached it can differ there.
+    #[test]
+    fn newton_cutting_reaches_the_plateau() {
+        let path = Path::new("reference/prandtl-footing/scene.toml");
+        let scene = level_scene(&Scene::read(path).unwrap(), Study::Footing, 0.25);
+        let (model, footing) = build(&scene, path, Study::Footing).unwrap();
+        let load = |an: &Analysis| {
+            let r = an.reactions();
+            -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>()
+        };
+        let mut lcp = Analysis::new(model.clone()).unwrap();
+        let mut newton = Analysis::new(model).unwrap();
+        let settings = NewtonSettings::default();
+        let mut halvings = 0;
+        for &f in &scene.load.factors {
+            assert!(lcp.step(f, &SolverSettings::default()).ok());
+            let (rec, cuts) = newton.step_newton_cutting(f, &settings);
+            assert!(rec.ok(), "{}", rec.failure());
+            assert_eq!(newton.factor, f);
+            halvings += cuts;
+        }
+        assert!(halvings > 0, "no increment needed cutting");
+        let failed = newton.newton_history.iter().filter(|r| !r.ok()).count();
+        assert!(failed >= 1);
+        assert!(newton.newton_history.len() > scene.load.factors.len() + failed);
+        let (qn, ql) = (load(&newton), load(&lcp));
+        assert!((qn / ql - 1.0).abs() <= 1e-2, "{qn} vs {ql}");
+        // Without cutting, the same schedule stops (the failure the cutting repairs).
+        let (model, _) = build(&scene, path, Study::Footing).unwrap();
+        let mut plain = Analysis::new(model).unwrap();
+        let uncut = NewtonSettings {
+            cuts: 0,
+            ..settings
+        };
+        let stopped = scene
+            .load
+            .factors
+            .iter()
+            .any(|&f| !plain.step_newton_cutting(f, &uncut).0.ok());
+        assert!(stopped);
     }
 
     /// Non-associated flow (psi = 0 at phi = 30) would need a nonsymmetric tangent: refused

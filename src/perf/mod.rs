@@ -586,10 +586,14 @@ fn write_all(
            converged state, with the prescribed increment linearized), a line search on the \
            slope of the incremental energy; converged when |R|_inf <= {ntol:e} \
            max(|F_ext|_inf, |reactions|_inf), at most {nmax} iterations per increment; a tangent \
-           that is not positive definite, the iteration limit or a non-finite residual stops the \
-           run, which is recorded as stopped (no error). For `newton` the `pivots` column is the \
-           total number of Newton iterations (tangent solves); the pivots of its return \
-           mappings are not counted.\n\
+           that is not positive definite, the iteration limit or a non-finite residual fails the \
+           increment, which is then retried from the last converged state in 2, 4, ..., \
+           {ncuts_pieces} equal sub-increments (conventional increment cutting, \
+           `NewtonSettings::cuts` = {ncuts}); a failure after the last halving stops the run, \
+           which is recorded as stopped (no error). For `newton` the `increments` column counts \
+           every attempt (sub-increments and failed attempts included), the `pivots` column is \
+           the total number of Newton iterations (tangent solves) of all of them; the pivots of \
+           its return mappings are not counted.\n\
          - `prandtl-footing`: phi = 0, inscribed polygon, associated, T10 (the scene's mesh), the \
            scene's displacement-controlled schedule ({} increments to settlement 0.08 b); error = \
            |q_mid / c - (2 + pi)| / (2 + pi) of the midpoint of the inscribed and circumscribed \
@@ -623,6 +627,8 @@ fn write_all(
         pdas = runs::PDAS_ITERATIONS,
         ntol = newton.tolerance,
         nmax = newton.max_iterations,
+        ncuts = newton.cuts,
+        ncuts_pieces = 1usize << newton.cuts,
     );
     let _ = writeln!(md, "## Results (`work_precision.csv`)\n");
     let _ = writeln!(
@@ -716,25 +722,40 @@ fn write_all(
         for v in [Variant::Newton, Variant::Pdas] {
             let _ = writeln!(md, "{}", versus_fast(rows, st, v));
         }
+        let retried: Vec<String> = rows
+            .iter()
+            .filter(|r| r.study == st && r.variant == Variant::Newton)
+            .map(|r| {
+                let failed = r.result.newton.iter().filter(|x| !x.ok()).count();
+                format!("level {} {failed} of {}", r.level, r.result.newton.len())
+            })
+            .collect();
+        if !retried.is_empty() {
+            let _ = writeln!(
+                md,
+                "- {} `newton`: failed attempts (each retried in smaller sub-increments) of all attempts: {}.",
+                st.id(),
+                retried.join(", ")
+            );
+        }
         if st == Study::Footing {
+            let first = |v: Variant| {
+                rows.iter()
+                    .filter(|r| r.study == st && r.variant == v)
+                    .filter(|r| r.result.error <= FOOTING_TARGET_ERROR)
+                    .min_by_key(|r| r.level)
+            };
             let reached: Vec<String> = Variant::ALL
                 .iter()
-                .map(|&v| {
-                    let first = rows
-                        .iter()
-                        .filter(|r| r.study == st && r.variant == v)
-                        .filter(|r| r.result.error <= FOOTING_TARGET_ERROR)
-                        .min_by_key(|r| r.level);
-                    match first {
-                        Some(r) => format!(
-                            "`{}` at level {} ({} dofs) in {:.4} s",
-                            v.name(),
-                            r.level,
-                            r.result.dofs,
-                            r.result.wall
-                        ),
-                        None => format!("`{}` on no level", v.name()),
-                    }
+                .map(|&v| match first(v) {
+                    Some(r) => format!(
+                        "`{}` at level {} ({} dofs) in {:.4} s",
+                        v.name(),
+                        r.level,
+                        r.result.dofs,
+                        r.result.wall
+                    ),
+                    None => format!("`{}` on no level", v.name()),
                 })
                 .collect();
             let _ = writeln!(
@@ -744,6 +765,17 @@ fn write_all(
                 100.0 * FOOTING_TARGET_ERROR,
                 reached.join(", ")
             );
+            if let (Some(f), Some(n)) = (first(Variant::Fast), first(Variant::Newton)) {
+                let _ = writeln!(
+                    md,
+                    "- {}: to reach that error `fast` takes {:.4} s, `newton` {:.4} s: `fast` needs {:.2} of `newton`'s time ({:.1}x faster).",
+                    st.id(),
+                    f.result.wall,
+                    n.result.wall,
+                    f.result.wall / n.result.wall,
+                    n.result.wall / f.result.wall
+                );
+            }
         }
         for &(s2, v, slope, fine) in &slopes {
             if s2 == st && slope.is_finite() {
@@ -860,14 +892,10 @@ fn write_all(
          - `newton` takes associated flow with symmetric hardening and frictionless penalty \
            contact only: non-associated flow, friction and exact contacts are refused (their \
            tangent is nonsymmetric, or there is no return mapping), and a singular tangent is a \
-           failure (no regularization, no fallback to another stiffness). It has no increment \
-           cutting: it runs the LCP path's schedule, so both solve the same increments, and the \
-           first increment that fails stops the run. On the footing's T10 mesh, graded toward the \
-           footing edge, it stops near collapse on every level (at its iteration limit, or on a \
-           tangent that is not positive definite: the table gives the increment and the \
-           residual; on the former, ungraded T6 mesh it went on to the plateau), so it never \
-           reaches the footing's 0.5 % error, which `fast` reaches on the validation level, and \
-           the issue's comparison of the two at that error cannot be made.\n\
+           failure (no regularization, no fallback to another stiffness): increment cutting is its \
+           only remedy. Without it (`cuts` = 0, the LCP path's schedule alone) it stopped near \
+           collapse on every footing level of the T10 mesh, graded toward the footing edge, and \
+           never reached the footing's 0.5 % error.\n\
          - The footing's finest `fast` level has {finest} free dofs, not the issue's 20,000: every \
            increment's Lemke path has about as many pivots as the plastic zone has active \
            planes, and each pivot costs O(m s) (m conditions in the LCP, s basic multipliers, \

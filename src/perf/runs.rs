@@ -23,7 +23,8 @@ pub enum Variant {
     Fast,
     /// Incremental-iterative Newton-Raphson with a return mapping per point and the consistent
     /// tangent ([`crate::newton`], [`NewtonSettings::default`]); no certificate: an increment
-    /// that does not converge stops the run and is recorded.
+    /// that does not converge is recorded and retried in sub-increments
+    /// ([`NewtonSettings::cuts`]), and one that fails after the last halving stops the run.
     Newton,
     /// `fast` with the primal-dual active-set (semismooth Newton) iteration solving each
     /// screened LCP first ([`PDAS_ITERATIONS`] iterations at most, from the warm-start guess,
@@ -43,7 +44,7 @@ pub const PDAS_ITERATIONS: usize = 50;
 pub enum Solver {
     /// One LCP per increment ([`Analysis::step`]).
     Lcp(SolverSettings),
-    /// Newton iterations ([`Analysis::step_newton`]).
+    /// Newton iterations with increment cutting ([`Analysis::step_newton_cutting`]).
     Newton(NewtonSettings),
 }
 
@@ -217,7 +218,7 @@ fn increment(an: &mut Analysis, to: f64, solver: &Solver) -> Option<String> {
             })
         }
         Solver::Newton(settings) => {
-            let rec = an.step_newton(to, settings);
+            let (rec, _) = an.step_newton_cutting(to, settings);
             (!rec.ok()).then(|| rec.failure())
         }
     }
