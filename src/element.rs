@@ -33,6 +33,19 @@ impl ElementKind {
         }
     }
 
+    /// The inner nodes of side `side` (0: corners (0,1), 1: (1,2), 2: (2,0)), in order from the
+    /// side's first corner: none for T3, the mid-side node for T6, the two third-point nodes for
+    /// T10.
+    pub fn side_inner_nodes(self, side: usize) -> &'static [usize] {
+        const T6: [[usize; 1]; 3] = [[3], [4], [5]];
+        const T10: [[usize; 2]; 3] = [[3, 4], [5, 6], [7, 8]];
+        match self {
+            ElementKind::T3 => &[],
+            ElementKind::T6 => &T6[side],
+            ElementKind::T10 => &T10[side],
+        }
+    }
+
     /// The nodes' (xi, eta) on the reference triangle (0,0), (1,0), (0,1), in node order.
     pub fn reference_nodes(self) -> &'static [(f64, f64)] {
         const T: f64 = 1.0 / 3.0;

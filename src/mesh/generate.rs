@@ -325,18 +325,7 @@ pub fn annular_sector(radius: &Axis, angle: &Axis, pattern: Pattern) -> Result<M
 /// inverted for another reason stays inverted and `Mesh::check` rejects it.
 fn reverse_orientation(mut mesh: Mesh) -> Mesh {
     for e in mesh.elements.iter_mut() {
-        e.nodes.swap(1, 2);
-        match e.kind {
-            // mid-sides (0,1),(1,2),(2,0) become (0,2),(2,1),(1,0)
-            ElementKind::T6 => e.nodes.swap(3, 5),
-            // side pairs [3,4],[5,6],[7,8] become [8,7],[6,5],[4,3]
-            ElementKind::T10 => {
-                e.nodes.swap(3, 8);
-                e.nodes.swap(4, 7);
-                e.nodes.swap(5, 6);
-            }
-            ElementKind::T3 => {}
-        }
+        e.reverse();
     }
     mesh
 }

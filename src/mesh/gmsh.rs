@@ -4,14 +4,18 @@
 //! What is read, and what it becomes:
 //!
 //! * elements of type 2 (3-node triangle) -> [`ElementKind::T3`], type 9 (6-node triangle) ->
-//!   [`ElementKind::T6`]; Gmsh's node order for type 9 is corners then mid-sides (0,1), (1,2),
-//!   (2,0), the same as ours. Clockwise triangles are flipped. One mesh holds one kind only.
+//!   [`ElementKind::T6`], type 21 (10-node triangle) -> [`ElementKind::T10`]; Gmsh's node
+//!   order is ours: corners, then the inner nodes of the sides (0,1), (1,2), (2,0), each from
+//!   the side's first corner (one mid-side node for type 9, two third-point nodes for 21), then
+//!   (type 21) the centroid. Clockwise triangles are flipped. One mesh holds one kind only.
 //! * 2D physical groups name materials. With a `materials` list, the material index of an
 //!   element is the position of its group's name in that list (every 2D group must be listed and
 //!   every listed name must exist). Without a list, 2D groups get indices 0, 1, ... in increasing
 //!   physical tag order; a file without any 2D physical group gives every triangle material 0.
 //! * 1D physical groups become edge sets of elements of type 1 (2-node line, edges `[a, b]`) or
-//!   type 8 (3-node line, edges `[a, b, mid]`; Gmsh's order is the same). An edge on the boundary
+//!   type 8 (3-node line, edges `[a, b, mid]`) or type 26 (4-node line, edges `[a, b, m1, m2]`,
+//!   m1 nearer a); Gmsh's orders are the same, and the line's inner nodes must be its
+//!   triangle side's. An edge on the boundary
 //!   of the mesh is oriented so that its triangle lies on its right: the right-hand normal of
 //!   its node order points into the body, so a positive scene `pressure` pushes on the body.
 //!   Edges are then chained in order along the curve.
@@ -271,8 +275,8 @@ fn element_type_name(t: u64) -> &'static str {
 /// A limit on counts read from the file, so that a corrupt count cannot make us reserve memory.
 const MAX_COUNT: u64 = 100_000_000;
 
-/// A triangle side: (element, its counter-clockwise start node, its mid node or usize::MAX).
-type Side = (usize, usize, usize);
+/// A triangle side: (element, its counter-clockwise start node, its inner nodes from that start).
+type Side = (usize, usize, Vec<usize>);
 
 /// One element read from `$Elements`.
 struct RawElement {
@@ -669,13 +673,15 @@ impl<'a> Parser<'a> {
                 15 => (1, 0),
                 1 => (2, 1),
                 8 => (3, 1),
+                26 => (4, 1),
                 2 => (3, 2),
                 9 => (6, 2),
+                21 => (10, 2),
                 _ => {
                     return Err(self.err(
                         kline,
                         format!(
-                            "expected element type 2 (3-node triangle) or 9 (6-node triangle) (or lines 1, 8 and points 15), found type {kind} ({}); mesh with triangles only (no recombination, no 3D)",
+                            "expected element type 2 (3-node triangle), 9 (6-node triangle) or 21 (10-node triangle) (or lines 1, 8, 26 and points 15), found type {kind} ({}); mesh with triangles only (no recombination, no 3D)",
                             element_type_name(kind)
                         ),
                     ))
@@ -848,17 +854,17 @@ impl<'a> Parser<'a> {
             })
         };
         for e in raw.iter().filter(|e| e.dim == 2) {
-            let k = if e.kind == 2 {
-                ElementKind::T3
-            } else {
-                ElementKind::T6
+            let k = match e.kind {
+                2 => ElementKind::T3,
+                9 => ElementKind::T6,
+                _ => ElementKind::T10,
             };
             match kind {
                 None => kind = Some((k, e.line)),
                 Some((k0, l0)) if k0 != k => {
                     return Err(self.err(
                         e.line,
-                        format!("expected one element kind ({k0:?}, as on line {l0}), found a {k:?} (element {}): mixed T3/T6 meshes are not supported", e.tag),
+                        format!("expected one element kind ({k0:?}, as on line {l0}), found a {k:?} (element {}): meshes of mixed orders are not supported", e.tag),
                     ))
                 }
                 _ => {}
@@ -913,7 +919,7 @@ impl<'a> Parser<'a> {
         let Some((kind, _)) = kind else {
             return Err(self.err(
                 sections.get("Elements").map_or(1, |s| s.line),
-                "expected triangles (element type 2 or 9) in $Elements, found none",
+                "expected triangles (element type 2, 9 or 21) in $Elements, found none",
             ));
         };
         if let Some(fi) = used.iter().position(|u| u.is_none()) {
@@ -935,10 +941,7 @@ impl<'a> Parser<'a> {
             let area2 = (p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
                 - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
             if area2 < 0.0 {
-                e.nodes.swap(1, 2);
-                if e.kind == ElementKind::T6 {
-                    e.nodes.swap(3, 5);
-                }
+                e.reverse();
             }
             let c: Vec<[f64; 2]> = e.nodes.iter().map(|&n| mesh.nodes[n]).collect();
             let mut distinct = e.nodes.clone();
@@ -955,21 +958,21 @@ impl<'a> Parser<'a> {
         // Triangle sides -> (element, oriented counter-clockwise) for edge orientation.
         let mut sides: HashMap<(usize, usize), Vec<Side>> = HashMap::new();
         for (ei, e) in mesh.elements.iter().enumerate() {
-            for (a, b, m) in [(0, 1, 3), (1, 2, 4), (2, 0, 5)] {
+            for (side, (a, b)) in [(0, 1), (1, 2), (2, 0)].into_iter().enumerate() {
                 let (na, nb) = (e.nodes[a], e.nodes[b]);
-                let mid = if e.kind == ElementKind::T6 {
-                    e.nodes[m]
-                } else {
-                    usize::MAX
-                };
+                let inner = e.kind.side_inner_nodes(side).iter().map(|&k| e.nodes[k]);
                 sides
                     .entry((na.min(nb), na.max(nb)))
                     .or_default()
-                    .push((ei, na, mid));
+                    .push((ei, na, inner.collect()));
             }
         }
         // Lines and points.
-        let line_kind = if kind == ElementKind::T3 { 1 } else { 8 };
+        let line_kind = match kind {
+            ElementKind::T3 => 1,
+            ElementKind::T6 => 8,
+            ElementKind::T10 => 26,
+        };
         let mut edge_sets: BTreeMap<String, Vec<Edge>> = BTreeMap::new();
         let mut node_sets: BTreeMap<String, BTreeSet<usize>> = BTreeMap::new();
         let mut set_dims: BTreeMap<String, u8> = BTreeMap::new();
@@ -1023,10 +1026,20 @@ impl<'a> Parser<'a> {
                         format!("expected line {} to be a side of a triangle, found nodes {:?} joined by no triangle", e.tag, e.nodes),
                     ));
                 };
-                if nodes.len() == 3 && adj.iter().any(|s| s.2 != nodes[2]) {
+                // The line's inner nodes, from its first node, must be the triangle side's
+                // (which run from the side's counter-clockwise start).
+                let inner = &nodes[2..];
+                let matches = |s: &Side| {
+                    if s.1 == nodes[0] {
+                        s.2.as_slice() == inner
+                    } else {
+                        s.2.iter().rev().eq(inner.iter())
+                    }
+                };
+                if !adj.iter().all(matches) {
                     return Err(self.err(
                         e.line,
-                        format!("expected the mid node of line {} to be the triangle's mid-side node, found node {}", e.tag, e.nodes[2]),
+                        format!("expected the inner nodes of line {} to be the triangle side's, in order from its first node, found nodes {:?}", e.tag, &e.nodes[2..]),
                     ));
                 }
                 if nodes[0] == nodes[1] {
@@ -1041,8 +1054,10 @@ impl<'a> Parser<'a> {
                 let mut n = nodes.clone();
                 if adj.len() == 1 && adj[0].1 == n[0] {
                     // The triangle runs a -> b counter-clockwise: it is on the left; flip so
-                    // it is on the right (right-hand normal into the body).
+                    // it is on the right (right-hand normal into the body), the inner nodes
+                    // with it.
                     n.swap(0, 1);
+                    n[2..].reverse();
                 }
                 Some(Edge { nodes: n })
             } else {

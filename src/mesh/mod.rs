@@ -17,6 +17,25 @@ pub struct Element {
     pub material: usize,
 }
 
+impl Element {
+    /// Reverses the orientation (counter-clockwise <-> clockwise): corners 1 and 2 swap, and the
+    /// side nodes follow their sides.
+    pub fn reverse(&mut self) {
+        self.nodes.swap(1, 2);
+        match self.kind {
+            // mid-sides (0,1),(1,2),(2,0) become (0,2),(2,1),(1,0)
+            ElementKind::T6 => self.nodes.swap(3, 5),
+            // side pairs [3,4],[5,6],[7,8] become [8,7],[6,5],[4,3]
+            ElementKind::T10 => {
+                self.nodes.swap(3, 8);
+                self.nodes.swap(4, 7);
+                self.nodes.swap(5, 6);
+            }
+            ElementKind::T3 => {}
+        }
+    }
+}
+
 /// A boundary edge: its two end nodes, then its inner nodes (T6: the mid-side node; T10: the
 /// two third-point nodes, the one nearer `a` first).
 #[derive(Debug, Clone, PartialEq)]
