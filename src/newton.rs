@@ -427,19 +427,13 @@ impl Analysis {
         to: f64,
         settings: &NewtonSettings,
     ) -> (NewtonRecord, usize) {
-        let mut rec = self.step_newton(to, settings);
-        let mut cuts = 0;
-        while cuts < settings.cuts && !rec.ok() && rec.status != NewtonStatus::Unsupported {
-            cuts += 1;
-            let (from, pieces) = (self.factor, 1usize << cuts);
-            for k in 1..=pieces {
-                rec = self.step_newton(from + (to - from) * k as f64 / pieces as f64, settings);
-                if !rec.ok() {
-                    break;
-                }
-            }
-        }
-        (rec, cuts)
+        self.cut_increment(
+            to,
+            settings.cuts,
+            &mut |an, f| an.step_newton(f, settings),
+            &|rec| !rec.ok() && rec.status != NewtonStatus::Unsupported,
+            &NewtonRecord::ok,
+        )
     }
 
     /// The iterations of [`Analysis::step_newton`]: the converged du and iterate, or why not.
@@ -665,6 +659,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::Model;
     use crate::perf::runs::{build, level_scene, Study};
     use crate::point::{Law, Origin};
     use crate::scene::Scene;
@@ -843,6 +838,19 @@ mod tests {
         assert!(rec.failure().starts_with("increment 5 (load factor 1.45)"));
     }
 
+    /// The coarse footing of the study (level 0.25: phi = 0, inscribed, T10), its model with the
+    /// footing prescribed, and the footing load of an analysis of it.
+    fn coarse_footing() -> (Scene, Model, impl Fn(&Analysis) -> f64) {
+        let path = Path::new("reference/prandtl-footing/scene.toml");
+        let scene = level_scene(&Scene::read(path).unwrap(), Study::Footing, 0.25);
+        let (model, footing) = build(&scene, path, Study::Footing).unwrap();
+        let load = move |an: &Analysis| {
+            let r = an.reactions();
+            -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>()
+        };
+        (scene, model, load)
+    }
+
     /// Newton and the LCP path solve the same discrete problem, so their answers agree up to the
     /// error Newton's tolerance allows: |u_N - u| <= |K_t^-1| |R| <= cond(K_t) tol |u|, with
     /// cond(K_t) at most 1.6e4 at the LCP answers of the increments below (cond_inf, measured on
@@ -857,13 +865,7 @@ mod tests {
     #[test]
     fn newton_footing_matches_the_lcp_path() {
         assert_eq!(NewtonSettings::default().tolerance, 1e-8);
-        let path = Path::new("reference/prandtl-footing/scene.toml");
-        let scene = level_scene(&Scene::read(path).unwrap(), Study::Footing, 0.25);
-        let (model, footing) = build(&scene, path, Study::Footing).unwrap();
-        let load = |an: &Analysis| {
-            let r = an.reactions();
-            -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>()
-        };
+        let (scene, model, load) = coarse_footing();
         let mut lcp = Analysis::new(model.clone()).unwrap();
         let mut newton = Analysis::new(model).unwrap();
         let mut converged = 0;
@@ -897,15 +899,9 @@ mod tests {
     /// paths that both reached it can differ there.
     #[test]
     fn newton_cutting_reaches_the_plateau() {
-        let path = Path::new("reference/prandtl-footing/scene.toml");
-        let scene = level_scene(&Scene::read(path).unwrap(), Study::Footing, 0.25);
-        let (model, footing) = build(&scene, path, Study::Footing).unwrap();
-        let load = |an: &Analysis| {
-            let r = an.reactions();
-            -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>()
-        };
+        let (scene, model, load) = coarse_footing();
         let mut lcp = Analysis::new(model.clone()).unwrap();
-        let mut newton = Analysis::new(model).unwrap();
+        let mut newton = Analysis::new(model.clone()).unwrap();
         let settings = NewtonSettings::default();
         let mut halvings = 0;
         for &f in &scene.load.factors {
@@ -922,7 +918,6 @@ mod tests {
         let (qn, ql) = (load(&newton), load(&lcp));
         assert!((qn / ql - 1.0).abs() <= 1e-2, "{qn} vs {ql}");
         // Without cutting, the same schedule stops (the failure the cutting repairs).
-        let (model, _) = build(&scene, path, Study::Footing).unwrap();
         let mut plain = Analysis::new(model).unwrap();
         let uncut = NewtonSettings {
             cuts: 0,

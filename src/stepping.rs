@@ -273,17 +273,35 @@ impl Analysis {
     /// ended on a ray. Every attempt stays in the history (the failed ones as failed, so the
     /// history shows what was tried). Returns the last record and the number of halvings used.
     pub fn step_cutting(&mut self, to: f64, settings: &SolverSettings) -> (StepRecord, usize) {
-        let mut rec = self.step(to, settings);
+        self.cut_increment(
+            to,
+            settings.ray_cuts,
+            &mut |an, f| an.step(f, settings),
+            &|rec| rec.status == LcpStatus::RayTermination && !rec.ray_proves_infeasible(),
+            &StepRecord::ok,
+        )
+    }
+
+    /// Increment cutting of either path: `step` to `to`; while the record calls for a `retry`
+    /// (at most `max_cuts` times), the rest of the way from the current (last converged) load
+    /// factor is stepped again in 2, 4, ..., 2^`max_cuts` equal sub-increments, stopping at the
+    /// first that is not `ok`. Returns the last record and the number of halvings used.
+    pub(crate) fn cut_increment<R>(
+        &mut self,
+        to: f64,
+        max_cuts: usize,
+        step: &mut dyn FnMut(&mut Analysis, f64) -> R,
+        retry: &dyn Fn(&R) -> bool,
+        ok: &dyn Fn(&R) -> bool,
+    ) -> (R, usize) {
+        let mut rec = step(self, to);
         let mut cuts = 0;
-        while cuts < settings.ray_cuts
-            && rec.status == LcpStatus::RayTermination
-            && !rec.ray_proves_infeasible()
-        {
+        while cuts < max_cuts && retry(&rec) {
             cuts += 1;
             let (from, pieces) = (self.factor, 1usize << cuts);
             for k in 1..=pieces {
-                rec = self.step(from + (to - from) * k as f64 / pieces as f64, settings);
-                if !rec.ok() {
+                rec = step(self, from + (to - from) * k as f64 / pieces as f64);
+                if !ok(&rec) {
                     break;
                 }
             }

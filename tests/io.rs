@@ -293,11 +293,13 @@ fn hand_written_t10_square() {
         let area2 =
             (p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]);
         assert!(area2 > 0.0);
-        for (k, &(xi, eta)) in ElementKind::T10.reference_nodes().iter().enumerate() {
-            for d in 0..2 {
-                let x = p[0][d] + xi * (p[1][d] - p[0][d]) + eta * (p[2][d] - p[0][d]);
-                assert!((x - p[k][d]).abs() < 1e-15, "node {k} of {e:?}");
-            }
+        let (a, b, c) = (p[0], p[1], p[2]);
+        for (node, &(xi, eta)) in p.iter().zip(ElementKind::T10.reference_nodes()) {
+            let at = |d: usize| a[d] + xi * (b[d] - a[d]) + eta * (c[d] - a[d]);
+            assert!(
+                (at(0) - node[0]).abs() < 1e-15 && (at(1) - node[1]).abs() < 1e-15,
+                "node {node:?} of {e:?}"
+            );
         }
     }
     let t = 1.0 / 3.0;

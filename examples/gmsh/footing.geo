@@ -2,7 +2,7 @@
 // A stiff crust (0.8 <= y <= 1) over soil (0 <= y <= 0.8); the footing pressure acts on the
 // top from x = 0 to x = 0.25. Generate the mesh the scene uses with
 //   gmsh -2 -order 2 -format msh41 footing.geo -o footing.msh
-// (order 2: 6-node triangles; drop `-order 2` for 3-node triangles).
+// (order 2: 6-node triangles; `-order 3` for 10-node triangles, drop `-order 2` for 3-node ones).
 h = 0.2;     // element size (m)
 B = 0.25;    // half width of the footing (m)
 

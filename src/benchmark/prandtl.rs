@@ -95,8 +95,17 @@ pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 /// [`Analysis::step_cutting`] retries it in 2, then 4 sub-increments. Measured on the validation
 /// study: the phi = 20 run's ray at 19.0 x first yield is passed with 2 halves; the phi = 30 ray
 /// at 7.2 x first yield is not passed with 4, nor with 16 (tried with 4 halvings, which gave the
-/// same curves in 6 % more time for the footing's validation). Associated runs never ray under
+/// same curves in 6 % more time for the footing's validation), nor with 256 (8 halvings: the
+/// load reaches q / c = 12.39, still rising, then a ray). Associated runs never ray under
 /// displacement control, so they are unaffected.
+///
+/// The phi = 30 ray is not an artefact of the method's shortcuts: with screening off (all 6,912
+/// conditions in the LCP) the same increment ends on a ray, and a globalized
+/// semismooth Newton method (Fischer-Burmeister, Armijo line search; a diagnostic, not part of
+/// the suite) from 12 starting points stagnates at merit residuals 4e-4 to 1.3e-3 of the LCP
+/// of that increment (264 conditions) without reaching a complementary point. Non-associated
+/// perfect plasticity with psi < phi can lose the ellipticity of its rate problem (Rudnicki &
+/// Rice 1975), and then a displacement increment need not have a quasi-static solution at all.
 pub const RAY_CUTS: usize = 2;
 
 /// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,

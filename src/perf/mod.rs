@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Per-run time budget (s): a run predicted to take longer is skipped. 300 s admits the footing's
-/// level 7 (5,259 dofs) for `fast` and keeps the whole study near a quarter of an hour.
+/// level 6 (6,023 dofs) for `fast` and keeps the whole study near a quarter of an hour.
 pub const BUDGET_S: f64 = 300.0;
 /// Memory budget for the paper variant's dense matrices (bytes): M, Lemke's column-major copy of
 /// it and the stored columns of its basis inverse (at most 3 m^2 doubles) plus K^-1 Phi (n m
@@ -35,10 +35,13 @@ pub const DENSE_BUDGET_BYTES: f64 = 4.0e9;
 const REPEAT_BELOW_S: f64 = 2.0;
 
 /// Mesh scale factors of each study (full and quick). The footing's start at 0.25: below it
-/// every segment of its 12 x 7 cells rounds to one cell, the same mesh.
+/// every segment of its 12 x 7 cells rounds to one cell, the same mesh. Its finest, 4 (about
+/// 23,500 dofs), is the "at least 20,000 dofs": every variant is recorded as skipped
+/// there with its reason when it cannot finish within the budget.
 fn levels(study: Study, quick: bool) -> Vec<f64> {
     match (study, quick) {
-        (_, false) => vec![0.25, 0.35, 0.5, 0.71, 1.0, 1.41, 2.0, 2.83],
+        (Study::Footing, false) => vec![0.25, 0.35, 0.5, 0.71, 1.0, 1.41, 2.0, 2.83, 4.0],
+        (Study::Hertz, false) => vec![0.25, 0.35, 0.5, 0.71, 1.0, 1.41, 2.0, 2.83],
         (Study::Footing, true) => vec![0.25, 0.35],
         (Study::Hertz, true) => vec![0.15, 0.25],
     }

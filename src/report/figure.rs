@@ -692,8 +692,34 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
             y_area = need;
         }
         let x_axis = fitted_axis(&body, x0, x1, fig.log_x, dims.0, true);
-        let (xa, ya) = (x_axis.clone(), y_axis.clone());
-        let mut chart = build(x_axis, y_axis, y_area)?;
+        // If the legend covers data in every corner, the y range grows at the top by the
+        // legend's height (once), so that a top corner is free.
+        let mut grown = false;
+        let (mut chart, y_axis, pixel_segs, place) = loop {
+            let chart = build(x_axis.clone(), y_axis.clone(), y_area)?;
+            let (px, py) = chart.plotting_area().get_pixel_range();
+            // Series in pixel coordinates (root area has no offset).
+            let pixel_segs: Vec<Vec<Vec<(i32, i32)>>> = segs
+                .iter()
+                .map(|s| {
+                    s.iter()
+                        .map(|seg| seg.iter().map(|p| chart.backend_coord(p)).collect())
+                        .collect()
+                })
+                .collect();
+            let place = legend_place(root, &fig.series, &pixel_segs, (px, py.clone()));
+            let share = place.as_ref().map_or(1.0, |p| {
+                f64::from(p.h + 2 * LEGEND_INSET) / f64::from((py.end - py.start).max(1))
+            });
+            if !grown && place.as_ref().is_some_and(|p| p.covered > 0) && share < 0.6 {
+                grown = true;
+                let y_top = y1 + (y1 - y0) * share / (1.0 - share);
+                y_axis = fitted_axis(&body, y0, y_top, fig.log_y, dims.1, false);
+                continue;
+            }
+            break (chart, y_axis, pixel_segs, place);
+        };
+        let (xa, ya) = (x_axis, y_axis);
         let xfmt = |v: &f64| xa.label(*v);
         let yfmt = |v: &f64| ya.label(*v);
         chart
@@ -718,15 +744,6 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
         ))
         .map_err(de)?;
 
-        // Series in pixel coordinates (root area has no offset).
-        let pixel_segs: Vec<Vec<Vec<(i32, i32)>>> = segs
-            .iter()
-            .map(|s| {
-                s.iter()
-                    .map(|seg| seg.iter().map(|p| chart.backend_coord(p)).collect())
-                    .collect()
-            })
-            .collect();
         for (i, (series, psegs)) in fig.series.iter().zip(&pixel_segs).enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             let marker = MARKERS[i % MARKERS.len()];
@@ -754,36 +771,52 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
                 }
             }
         }
-        draw_legend(root, &fig.series, &pixel_segs, (px, py))
+        match &place {
+            Some(place) => draw_legend(root, &fig.series, place),
+            None => Ok(()),
+        }
     })
 }
 
-/// Legend box in the plot corner with the least data under it.
-fn draw_legend(
+/// Where the legend goes: its box (x, y, width, height) in the plot corner with the least data
+/// under it, and how many data samples (line pixels sampled every few pixels) that corner
+/// covers. None without labelled series.
+struct LegendPlace {
+    x: i32,
+    y: i32,
+    w: i32,
+    h: i32,
+    covered: usize,
+}
+
+/// Legend rows, box padding and the box's inset from the plot frame (pixels).
+const LEGEND_ROW: i32 = 26;
+const LEGEND_PAD: i32 = 10;
+const LEGEND_INSET: i32 = 12;
+
+fn legend_place(
     root: &Area,
     series: &[Series],
     pixel_segs: &[Vec<Vec<(i32, i32)>>],
     (px, py): (Range<i32>, Range<i32>),
-) -> DResult {
-    let entries: Vec<(usize, &Series)> = series
+) -> Option<LegendPlace> {
+    let labels: Vec<&str> = series
         .iter()
-        .enumerate()
-        .filter(|(_, s)| !s.label.is_empty())
+        .filter(|s| !s.label.is_empty())
+        .map(|s| s.label.as_str())
         .collect();
-    if entries.is_empty() {
-        return Ok(());
+    if labels.is_empty() {
+        return None;
     }
-    let row_h = 26;
     let sample_w = 44;
-    let pad = 10;
-    let max_w = entries
+    let max_w = labels
         .iter()
-        .map(|(_, s)| text_width(root, &s.label, LEGEND_SIZE))
+        .map(|l| text_width(root, l, LEGEND_SIZE))
         .max()
         .unwrap_or(0) as i32;
-    let box_w = (pad + sample_w + 10 + max_w + pad).min(px.end - px.start - 20);
-    let box_h = pad + row_h * entries.len() as i32 + pad / 2;
-    let inset = 12;
+    let box_w = (LEGEND_PAD + sample_w + 10 + max_w + LEGEND_PAD).min(px.end - px.start - 20);
+    let box_h = LEGEND_PAD + LEGEND_ROW * labels.len() as i32 + LEGEND_PAD / 2;
+    let inset = LEGEND_INSET;
     let candidates = [
         (px.end - inset - box_w, py.start + inset),
         (px.start + inset, py.start + inset),
@@ -811,18 +844,37 @@ fn draw_legend(
             }
         }
     }
-    let (bx, by) = candidates
+    let covered = |&(cx, cy): &(i32, i32)| {
+        samples
+            .iter()
+            .filter(|p| {
+                p.0 >= cx - 6 && p.0 <= cx + box_w + 6 && p.1 >= cy - 6 && p.1 <= cy + box_h + 6
+            })
+            .count()
+    };
+    let (x, y) = candidates
         .iter()
         .copied()
-        .min_by_key(|&(cx, cy)| {
-            samples
-                .iter()
-                .filter(|p| {
-                    p.0 >= cx - 6 && p.0 <= cx + box_w + 6 && p.1 >= cy - 6 && p.1 <= cy + box_h + 6
-                })
-                .count()
-        })
+        .min_by_key(covered)
         .unwrap_or(candidates[0]);
+    Some(LegendPlace {
+        x,
+        y,
+        w: box_w,
+        h: box_h,
+        covered: covered(&(x, y)),
+    })
+}
+
+/// Draws the legend box at `place`.
+fn draw_legend(root: &Area, series: &[Series], place: &LegendPlace) -> DResult {
+    let entries: Vec<(usize, &Series)> = series
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.label.is_empty())
+        .collect();
+    let (bx, by, box_w, box_h) = (place.x, place.y, place.w, place.h);
+    let (row_h, sample_w, pad) = (LEGEND_ROW, 44, LEGEND_PAD);
 
     root.draw(&Rectangle::new(
         [(bx, by), (bx + box_w, by + box_h)],
