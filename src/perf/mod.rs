@@ -888,7 +888,12 @@ fn write_all(
         "## Not done\n\n\
          - `pdas` is not a stand-alone PDAS solver: PDAS chooses Lemke's start and Lemke's answer \
            (certified) is the one kept; its iteration counts are not recorded (`StepRecord` has \
-           Lemke's pivots only). It runs on the study's associated phi = 0 footing and \
+           Lemke's pivots only). A stand-alone PDAS would rarely finish: from the cold start \
+           (z_i > 0 where q_i < 0) the iteration converged on 4 of the 51 non-empty LCPs of the \
+           footing's level 2 within 100 iterations, none with more than 53 conditions \
+           (measured; M is singular wherever a point has more active planes than its stress has \
+           components, so the sets PDAS tries often give a singular M_AA). It runs on the \
+           study's associated phi = 0 footing and \
            frictionless Hertz only; on the phi = 30 footing a wrong PDAS set made the cold \
            fallback end on numerically false rays (why `predictor_iterations` is off by \
            default).\n\
