@@ -15,10 +15,9 @@
 //! * 1D physical groups become edge sets of elements of type 1 (2-node line, edges `[a, b]`) or
 //!   type 8 (3-node line, edges `[a, b, mid]`) or type 26 (4-node line, edges `[a, b, m1, m2]`,
 //!   m1 nearer a); Gmsh's orders are the same, and the line's inner nodes must be its
-//!   triangle side's. An edge on the boundary
-//!   of the mesh is oriented so that its triangle lies on its right: the right-hand normal of
-//!   its node order points into the body, so a positive scene `pressure` pushes on the body.
-//!   Edges are then chained in order along the curve.
+//!   triangle side's. An edge on the boundary of the mesh is oriented so that its triangle lies
+//!   on its right: the right-hand normal of its node order points into the body, so a positive
+//!   scene `pressure` pushes on the body. Edges are then chained in order along the curve.
 //! * node sets: the nodes of every physical group (0D points of element type 15, 1D and 2D
 //!   groups), plus `all`.
 //! * A group without a `$PhysicalNames` entry is named by its tag (e.g. `"3"`).

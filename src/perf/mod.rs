@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Per-run time budget (s): a run predicted to take longer is skipped. 300 s admits the footing's
-/// level 6 (6,023 dofs) for `fast` and keeps the whole study near a quarter of an hour.
+/// level 6 (6,023 dofs) for `fast` and keeps the whole study under 20 minutes.
 pub const BUDGET_S: f64 = 300.0;
 /// Memory budget for the paper variant's dense matrices (bytes): M, Lemke's column-major copy of
 /// it and the stored columns of its basis inverse (at most 3 m^2 doubles) plus K^-1 Phi (n m
@@ -35,9 +35,9 @@ pub const DENSE_BUDGET_BYTES: f64 = 4.0e9;
 const REPEAT_BELOW_S: f64 = 2.0;
 
 /// Mesh scale factors of each study (full and quick). The footing's start at 0.25: below it
-/// every segment of its 12 x 7 cells rounds to one cell, the same mesh. Its finest, 4 (about
-/// 23,500 dofs), is the issue's "at least 20,000 dofs": every variant is recorded as skipped
-/// there with its reason when it cannot finish within the budget.
+/// every segment of its 12 x 7 cells rounds to one cell, the same mesh. Its finest, 4 (24,143
+/// dofs), is the issue's "at least 20,000 dofs": a variant that cannot finish it within the
+/// budget is recorded as skipped there, with its reason.
 fn levels(study: Study, quick: bool) -> Vec<f64> {
     match (study, quick) {
         (Study::Footing, false) => vec![0.25, 0.35, 0.5, 0.71, 1.0, 1.41, 2.0, 2.83, 4.0],
@@ -908,14 +908,26 @@ fn write_all(
            increment's Lemke path has about as many pivots as the plastic zone has active \
            planes, and each pivot costs O(m s) (m conditions in the LCP, s basic multipliers, \
            both growing with the plastic zone), so the time grows with about the cube of the \
-           dofs (slopes above) and the next level was predicted over the {BUDGET_S} s budget. \
-           The same cost keeps `fast` well above the physical limit on the footing, while on \
+           dofs (slopes above) and the next level was predicted over the {BUDGET_S} s budget \
+           (the study's finest footing level, {study_finest} dofs, is in `skipped.csv` for the \
+           variants that did not run it). The same cost keeps `fast` well above the physical limit on the footing, while on \
            Hertz (a few dozen conditions) it is within a factor 2 of it.\n",
         finest = rows
             .iter()
             .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
             .filter(|r| r.result.failure.is_none())
             .map(|r| r.result.dofs)
+            .max()
+            .unwrap_or(0),
+        study_finest = skips
+            .iter()
+            .filter(|k| k.study == Study::Footing)
+            .map(|k| k.dofs)
+            .chain(
+                rows.iter()
+                    .filter(|r| r.study == Study::Footing)
+                    .map(|r| r.result.dofs)
+            )
             .max()
             .unwrap_or(0)
     );

@@ -778,9 +778,8 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
     })
 }
 
-/// Where the legend goes: its box (x, y, width, height) in the plot corner with the least data
-/// under it, and how many data samples (line pixels sampled every few pixels) that corner
-/// covers. None without labelled series.
+/// Where the legend goes: its box (x, y, width, height, pixels) and how many data samples (line
+/// pixels sampled every few pixels) lie under it.
 struct LegendPlace {
     x: i32,
     y: i32,
@@ -789,11 +788,14 @@ struct LegendPlace {
     covered: usize,
 }
 
-/// Legend rows, box padding and the box's inset from the plot frame (pixels).
+/// Legend rows, line samples, box padding and the box's inset from the plot frame (pixels).
 const LEGEND_ROW: i32 = 26;
+const LEGEND_SAMPLE: i32 = 44;
 const LEGEND_PAD: i32 = 10;
 const LEGEND_INSET: i32 = 12;
 
+/// The legend box in the plot corner with the least data under it; None without labelled
+/// series.
 fn legend_place(
     root: &Area,
     series: &[Series],
@@ -808,7 +810,7 @@ fn legend_place(
     if labels.is_empty() {
         return None;
     }
-    let sample_w = 44;
+    let sample_w = LEGEND_SAMPLE;
     let max_w = labels
         .iter()
         .map(|l| text_width(root, l, LEGEND_SIZE))
@@ -874,7 +876,7 @@ fn draw_legend(root: &Area, series: &[Series], place: &LegendPlace) -> DResult {
         .filter(|(_, s)| !s.label.is_empty())
         .collect();
     let (bx, by, box_w, box_h) = (place.x, place.y, place.w, place.h);
-    let (row_h, sample_w, pad) = (LEGEND_ROW, 44, LEGEND_PAD);
+    let (row_h, sample_w, pad) = (LEGEND_ROW, LEGEND_SAMPLE, LEGEND_PAD);
 
     root.draw(&Rectangle::new(
         [(bx, by), (bx + box_w, by + box_h)],
