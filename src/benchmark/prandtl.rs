@@ -108,6 +108,12 @@ pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 /// Rice 1975), and then a displacement increment need not have a quasi-static solution at all.
 pub const RAY_CUTS: usize = 2;
 
+/// Cell scales (of the non-associated mesh, besides [`NONASSOCIATED_CELL_SCALE`]) of the reach
+/// scan: the psi = 0 run at the largest friction angle on each, to show how far each mesh's
+/// curve gets before its ray. Measured outside validate (too slow for it), phi = 30: x0.85
+/// reaches 20.8 x first yield (13.5 s), x1 22.8 x (139 s).
+const REACH_SCALES: [f64; 4] = [0.25, 0.35, 0.6, 0.71];
+
 /// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,
 /// is the finest).
 const CONVERGENCE_SCALES: [f64; 2] = [0.5, 0.75];
@@ -346,9 +352,21 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             cells,
         )
     });
+    let phi_reach = prm.friction_angles.iter().copied().fold(0.0, f64::max);
+    let reach_scenes = REACH_SCALES
+        .iter()
+        .filter(|_| phi_reach > 0.0)
+        .map(|&cells| {
+            let mut v = variant(scene, phi_reach, Polygon::Inscribed, 0.0, None);
+            if let Some(mesh) = &prm.nonassociated_mesh {
+                v.mesh = mesh.clone();
+            }
+            super::refined(&v, cells)
+        });
     let scenes: Vec<Scene> = study_scenes
         .chain(coarse_scenes)
         .chain(locking_scenes)
+        .chain(reach_scenes)
         .collect();
     // Cost estimate: the plastic zone grows with the friction angle, the dofs with the cube of
     // the cell scale (the T3 meshes and the phi = 0 runs are the cheap ones).
@@ -365,12 +383,25 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         (1.0 + phi) * cells * cells * cells
     };
     let mut runs = super::run_longest_first(scenes.len(), cost, |i| footing(&scenes[i], path, b));
+    let reach_runs = runs.split_off(tasks.len() + 2 * CONVERGENCE_SCALES.len() + LOCKING.len());
     let locking_runs = runs.split_off(tasks.len() + 2 * CONVERGENCE_SCALES.len());
     let coarse_runs = runs.split_off(tasks.len());
     let mut main_history = Vec::new();
     let mut pivot_bound = Vec::new();
     let mut tresca: Option<FootingRun> = None;
     let mut tresca_circumscribed = f64::NAN;
+    let mut reach = Table::new(
+        "nonassociated_reach",
+        &[
+            "phi_deg",
+            "cell_scale",
+            "first_yield_over_b",
+            "last_settlement_over_b",
+            "settlement_over_first_yield",
+            "q_over_c",
+            "stopped",
+        ],
+    );
     let mut runs_iter = runs.into_iter();
     for &phi in &prm.friction_angles {
         let nc = prandtl_nc(phi);
@@ -456,6 +487,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                 if let Some(&(_, qa)) = twin.curve.iter().find(|p| p.0 == d) {
                     out.quantity(&format!("nonassociated_ratio_{tag}"), q / qa);
                 }
+            }
+        }
+        if phi == phi_reach {
+            if let Some((r, _)) = &non {
+                reach.push(&reach_row(phi, NONASSOCIATED_CELL_SCALE, r, b));
             }
         }
         let twin = non.as_ref().map_or(f64::NAN, |(_, t)| t.capacity);
@@ -682,8 +718,50 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
          pattern codes in locking.csv: 0 = ordinary T3, 1 = crossed T3, 2 = T6, 3 = T10."
             .into(),
     );
+    for (&cells, r) in REACH_SCALES.iter().zip(reach_runs) {
+        reach.push(&reach_row(phi_reach, cells, &r?, b));
+    }
+    reach.rows.sort_by(|a, c| a[1].total_cmp(&c[1]));
+    if !reach.rows.is_empty() {
+        let cells: Vec<String> = reach
+            .rows
+            .iter()
+            .map(|r| {
+                format!(
+                    "x {} {:.1} ({})",
+                    r[1],
+                    r[4],
+                    if r[6] > 0.0 { "ray" } else { "end" }
+                )
+            })
+            .collect();
+        out.notes.push(format!(
+            "Reach of the psi = 0 run at phi = {phi_reach} on the non-associated mesh at several \
+             cell scales (nonassociated_reach.csv), settlement at its last solved increment \
+             over the first-yield settlement: {}. The point where Lemke meets a ray of the \
+             non-PSD M does not move steadily with the mesh (finer meshes, too slow for \
+             validate, are given at REACH_SCALES in src/benchmark/prandtl.rs).",
+            cells.join(", ")
+        ));
+    }
     out.tables.push(summary);
     out.tables.push(curves);
     out.tables.push(lock_table);
+    out.tables.push(reach);
     Ok(out)
+}
+
+/// One row of the reach scan: (phi, cells, first yield / b, last solved settlement / b, their
+/// ratio, q / c there, 1 if the run stopped on a failed increment).
+fn reach_row(phi: f64, cells: f64, r: &FootingRun, b: f64) -> [f64; 7] {
+    let (d, q) = r.curve.last().copied().unwrap_or((0.0, 0.0));
+    [
+        phi,
+        cells,
+        r.first_yield / b,
+        d,
+        d * b / r.first_yield,
+        q,
+        if r.failure.is_some() { 1.0 } else { 0.0 },
+    ]
 }
