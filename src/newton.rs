@@ -932,7 +932,7 @@ mod tests {
     }
 
     /// Non-associated flow (psi = 0 at phi = 30) would need a nonsymmetric tangent: refused
-    /// with a message naming a point, the state untouched.
+    /// with a message naming a point, the state untouched, and not retried in sub-increments.
     #[test]
     fn newton_refuses_non_associated_flow() {
         let path = Path::new("reference/prandtl-footing/scene.toml");
@@ -947,5 +947,9 @@ mod tests {
         assert_eq!(rec.status, NewtonStatus::Unsupported);
         assert!(rec.message.contains("Gauss point"), "{}", rec.message);
         assert_eq!(an.factor, 0.0);
+        // Cutting cannot help a refused model: no retry, one more record.
+        let (rec, cuts) = an.step_newton_cutting(0.001, &NewtonSettings::default());
+        assert_eq!((rec.status, cuts), (NewtonStatus::Unsupported, 0));
+        assert_eq!(an.newton_history.len(), 2);
     }
 }

@@ -693,7 +693,8 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
         }
         let x_axis = fitted_axis(&body, x0, x1, fig.log_x, dims.0, true);
         // If the legend covers data in every corner, the y range grows at the top by the
-        // legend's height (once), so that a top corner is free.
+        // legend's height (once), so that a top corner is free; not for a legend taller than
+        // 0.6 of the plot, which would squeeze the data below 0.4 of it.
         let mut grown = false;
         let (mut chart, y_axis, pixel_segs, place) = loop {
             let chart = build(x_axis.clone(), y_axis.clone(), y_area)?;
