@@ -8,7 +8,8 @@
 //! ```
 //!
 //! Starting from the basis {w} and z0 = max_i(-q_i / d_i) (paper eq. 61: Z0 = -min q_i for d = 1),
-//! the first pivot brings z0 into the basis in place of the most negative w_r, which gives the
+//! the first pivot brings z0 into the basis in place of the w_r of the largest -q_r / d_r (the
+//! most negative w_r for d = 1; lexicographic on ties), which gives the
 //! almost complementary basic feasible solution of paper eq. 62, `w = q + d z0, z = 0`. Each later
 //! pivot brings in the complement of the variable that just left, with a ratio test that keeps the
 //! basic solution feasible, until z0 leaves (a solution, `Solved`) or the entering column has no
@@ -16,7 +17,8 @@
 //!
 //! # Implementation
 //! * Revised form with an explicit inverse `B^-1` ([`Inverse`]) and `b = B^-1 q`, updated by one
-//!   Gauss-Jordan step per pivot (no allocation but a new stored column). Column c of B^-1 is a
+//!   Gauss-Jordan step per pivot (allocating only a new stored column and the list of the columns
+//!   to update). Column c of B^-1 is a
 //!   unit vector while w_c is basic, so only the columns of the nonbasic w's (one per basic z and
 //!   z0) are stored: a pivot and an entering column `B^-1 A_e` (from the ORIGINAL M) cost
 //!   O(m s) for s stored columns, not O(m^2). Since the start basis is the identity, B^-1 is also
@@ -406,7 +408,32 @@ struct Work<'m> {
     rownorm: Vec<f64>,
 }
 
-impl Work<'_> {
+impl<'m> Work<'m> {
+    /// The state of a path from the basis `inv` with basic values `b` and row norms `rownorm`.
+    fn new(
+        m: &'m dyn Columns,
+        d: Vec<f64>,
+        inv: Inverse,
+        b: Vec<f64>,
+        rownorm: Vec<f64>,
+    ) -> Self {
+        let n = d.len();
+        Work {
+            n,
+            m,
+            d,
+            inv,
+            b,
+            col: vec![0.0; n],
+            col_scale: vec![0.0; n],
+            next_col: vec![0.0; n],
+            unit: vec![0.0; n],
+            cand: Vec::with_capacity(n),
+            cand2: Vec::with_capacity(n),
+            rownorm,
+        }
+    }
+
     /// The column a of A = [I, -M, -d] of variable e up to its sign: (a, sign) with A_e = sign a
     /// (a = e_e for w_e, written into the scratch `unit`).
     fn a_column<'a>(
@@ -611,6 +638,16 @@ fn lexmin(
             // Only through NaN; keep the previous candidates.
             break;
         }
+        // z0 among the rows tied at the minimal ratio leaves (the usual rule of Lemke's method,
+        // Cottle, Pang & Stone 1992): the step ends at a complementary solution, where preferring another tied row
+        // would leave z0 basic at 0 and walk on, possibly to a ray (M = [[2, 0], [1, 0]], q =
+        // (-2, -1) did). z0 is basic only during the complementary pivots, so the start's tests
+        // are unaffected.
+        if level == 0 {
+            if let Some(&r) = cand2.iter().find(|&&i| inv.basis[i] == 2 * n) {
+                return r;
+            }
+        }
         std::mem::swap(cand, cand2);
     }
     // Still tied after all levels (only possible through rounding): take the relatively largest
@@ -703,20 +740,7 @@ pub fn solve_lemke<'a>(lcp: impl Into<LcpView<'a>>, settings: &LemkeSettings) ->
         return sol;
     }
 
-    let mut wk = Work {
-        n,
-        m: lcp.m,
-        d,
-        inv: Inverse::identity(n),
-        b: lcp.q.to_vec(),
-        col: vec![0.0; n],
-        col_scale: vec![0.0; n],
-        next_col: vec![0.0; n],
-        unit: vec![0.0; n],
-        cand: Vec::with_capacity(n),
-        cand2: Vec::with_capacity(n),
-        rownorm: vec![1.0; n],
-    };
+    let mut wk = Work::new(lcp.m, d, Inverse::identity(n), lcp.q.to_vec(), vec![1.0; n]);
     let limit = settings.pivot_limit(n);
     let z0 = 2 * n;
 
@@ -775,7 +799,7 @@ fn complementary_pivots(
     let mut entering = complement(n, leaving_var);
     loop {
         if pivots >= limit {
-            return finish(lcp, wk.z(), LcpStatus::PivotLimit, pivots);
+            return complementary_or(lcp, wk, LcpStatus::PivotLimit, pivots);
         }
         if wk.col.iter().any(|x| !x.is_finite()) {
             return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, pivots);
@@ -787,7 +811,7 @@ fn complementary_pivots(
             }
         }
         if wk.cand.is_empty() {
-            return finish(lcp, wk.z(), LcpStatus::RayTermination, pivots);
+            return complementary_or(lcp, wk, LcpStatus::RayTermination, pivots);
         }
         // If z0 is among the blocking rows with the minimal ratio, the lexicographic rule picks
         // whichever row is the unique minimum; z0 leaving ends the method.
@@ -815,6 +839,18 @@ fn complementary_pivots(
             Some(e) => entering = e,
         }
     }
+}
+
+/// The end of a path that stopped with z0 basic (`status`: a ray or the pivot limit), unless
+/// the point reached is already a certified solution: z0 basic at (about) 0 leaves w = q + M z
+/// complementary to z, which the certificate of [`finish`] tells (z0 > 0 breaks z_i w_i = 0 by
+/// z_i d_i z0 on every basic z_i). Such a path is `Solved`, without a basis to continue from.
+fn complementary_or(lcp: LcpView, wk: &Work, status: LcpStatus, pivots: usize) -> LcpSolution {
+    let sol = finish(lcp, wk.z(), LcpStatus::Solved, pivots);
+    if sol.status == LcpStatus::Solved {
+        return sol;
+    }
+    LcpSolution { status, ..sol }
 }
 
 /// Lemke's method warm-started from the complementary basis in which z_i is basic exactly for
@@ -875,10 +911,13 @@ pub fn solve_lemke_continued<'a>(
     if settings.covering.is_some() {
         return solve_lemke(lcp, settings);
     }
-    // Capped at m + 1 pivots: the lexicographic rule does not rule out cycling from this start
-    // (its rows of B^-1 need not be lexicographically positive), and on the Hill cylinder's
-    // collapse bisection three such paths ran into the 100 (m + 1) limit. Measured: the solved
-    // continuations took at most 0.67 (m + 1) pivots (Hill, rock, Hertz, the phi = 30 footing).
+    // Capped at m + 1 pivots. The lexicographic rule excludes cycling here as from the cold
+    // start (z0 enters with B^-1 d = 1 on the lexicographic minimum r of the rows of [b, B^-1],
+    // after which every row is lexicographically positive), but the path can be long: d = B 1
+    // need not be positive, and on the Hill cylinder's collapse bisection three such paths ran
+    // into the 100 (m + 1) limit, where the warm and the cold start are cheaper. Measured: the
+    // solved continuations took at most 0.67 (m + 1) pivots (Hill, rock, Hertz, the phi = 30
+    // footing).
     let capped = LemkeSettings {
         max_pivots: Some(settings.pivot_limit(lcp.q.len()).min(lcp.q.len() + 1)),
         ..settings.clone()
@@ -897,7 +936,7 @@ pub fn solve_lemke_continued<'a>(
     }
 }
 
-/// The covering vector of restart `k` of [`solve_lemke_restarting`]: entries in [0.25, 1.75)
+/// The covering vector of restart `k` of [`restart_on_ray`]: entries in [0.25, 1.75)
 /// from a fixed-seed generator, so that every run is reproducible.
 fn restart_covering(n: usize, k: usize) -> Vec<f64> {
     let mut s = 0x9E37_79B9_7F4A_7C15u64.wrapping_mul(k as u64 + 1);
@@ -1040,20 +1079,7 @@ fn from_basis(lcp: LcpView, settings: &LemkeSettings, binv: Inverse) -> Option<L
     }
     let (mut b, mut rownorm) = (vec![0.0; n], vec![0.0; n]);
     binv.apply(lcp.q, &mut b, &mut rownorm);
-    let mut wk = Work {
-        n,
-        m: lcp.m,
-        d,
-        inv: binv,
-        b,
-        col: vec![0.0; n],
-        col_scale: vec![0.0; n],
-        next_col: vec![0.0; n],
-        unit: vec![0.0; n],
-        cand: Vec::with_capacity(n),
-        cand2: Vec::with_capacity(n),
-        rownorm,
-    };
+    let mut wk = Work::new(lcp.m, d, binv, b, rownorm);
     let limit = settings.pivot_limit(n);
     // Feasible already: the start basis is the answer.
     let q_scale = lcp.q.iter().fold(0.0f64, |a, x| a.max(x.abs()));
@@ -1064,6 +1090,9 @@ fn from_basis(lcp: LcpView, settings: &LemkeSettings, binv: Inverse) -> Option<L
         wk.refine(lcp.q, 3);
         let sol = finish_basis(lcp, &mut wk, LcpStatus::Solved, 0);
         return (sol.status == LcpStatus::Solved).then_some(sol);
+    }
+    if limit == 0 {
+        return Some(finish(lcp, wk.z(), LcpStatus::PivotLimit, 0));
     }
     // z0 enters with the transformed covering column B^-1 d = 1.
     let z0 = 2 * n;
@@ -1131,6 +1160,42 @@ mod tests {
     }
 
     /// The trivial case q >= 0 takes no pivot.
+    /// M = [[2, 0], [1, 0]], q = (-2, -1), d = 1, by hand: z0 = 2 enters on row 0 (w0 leaves),
+    /// so z_0 enters with B^-1 A = (2, 1): rows 0 (z0 = 2) and 1 (w1 = 1) tie at ratio 1, and
+    /// the lexicographic level 1 (B^-1 column 0 = (-1, -1)) would pick row 1, leaving z0 basic
+    /// at 0; z_1's column is then 0 and the path ends on a ray at the solution z = (1, 0),
+    /// w = (0, 0). z0 leaving on the tie ends it there, with its basis.
+    #[test]
+    fn z0_leaves_on_a_tie() {
+        let s = solve_lemke(
+            &lcp(&[&[2.0, 0.0], &[1.0, 0.0]], &[-2.0, -1.0]),
+            &LemkeSettings::default(),
+        );
+        assert_eq!(s.status, LcpStatus::Solved, "{s:?}");
+        assert_eq!((s.z.as_slice(), s.pivots), ([1.0, 0.0].as_slice(), 2));
+        assert!(s.basis.is_some());
+    }
+
+    /// The path of [`z0_leaves_on_a_tie`] with the other tied row leaving (w1): z0 stays basic
+    /// at 0, z_1's column does not block, and the end is reported `Solved` (the point is
+    /// complementary), not as a ray, but without a basis to continue from.
+    #[test]
+    fn a_ray_at_a_complementary_point_is_solved() {
+        let p = lcp(&[&[2.0, 0.0], &[1.0, 0.0]], &[-2.0, -1.0]);
+        let view = LcpView::from(&p);
+        let mut wk = Work::new(view.m, vec![1.0; 2], Inverse::identity(2), p.q.clone(), vec![1.0; 2]);
+        let (z0, z_0, z_1) = (4, 2, 3);
+        wk.entering_column(z0);
+        assert!(wk.pivot(0, z0, Some(z_0)));
+        assert_eq!(wk.col, [2.0, 1.0]);
+        assert!(wk.pivot(1, z_0, Some(z_1)));
+        let s = complementary_pivots(&mut wk, view, &LemkeSettings::default(), 10, 1, 2);
+        assert_eq!(s.status, LcpStatus::Solved, "{s:?}");
+        assert_eq!((s.z.as_slice(), s.pivots), ([1.0, 0.0].as_slice(), 2));
+        assert!(s.basis.is_none());
+        assert!(s.certificate.holds(1e-15));
+    }
+
     #[test]
     fn trivial_case() {
         let s = solve_lemke(&lcp(&[&[-1.0]], &[0.0]), &LemkeSettings::default());
@@ -1194,6 +1259,17 @@ mod tests {
         );
         assert_eq!(s.status, LcpStatus::PivotLimit);
         assert_eq!(s.pivots, 0);
+        // Nor does the warm start from a guess whose basic solution is infeasible (z_0 = 1,
+        // w_1 = -1), where z0 would enter next.
+        let warm = solve_lemke_warm(
+            &lcp(&[&[2.0, 0.0], &[0.0, 1.0]], &[-2.0, -1.0]),
+            &LemkeSettings {
+                max_pivots: Some(0),
+                ..Default::default()
+            },
+            &[true, false],
+        );
+        assert_eq!((warm.status, warm.pivots), (LcpStatus::PivotLimit, 0));
     }
 
     /// A non-symmetric LCP on which Lemke with d = 1 ends on a ray although z = (1, 0, 0) solves

@@ -124,7 +124,10 @@ pub enum LcpStatus {
     RayTermination,
     /// The pivot limit was reached before a solution or a ray.
     PivotLimit,
-    /// A pivot element was too small or a non-finite number appeared.
+    /// A pivot was zero or not finite, a non-finite number appeared, or the final certificate
+    /// failed at [`crate::lcp::lemke::ACCEPT_TOLERANCE`] (the basis was solved, the point it gives
+    /// is not a solution to that accuracy). (Entries too small to pivot on are left out of the
+    /// ratio test, which can end the path on a ray instead.)
     NumericalBreakdown,
 }
 
