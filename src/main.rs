@@ -299,7 +299,7 @@ fn run(
         println!(
             "{},{},{:?},{},{},{},{},{:.1e},{:.1e},{:.1e}",
             r.step,
-            r.load_factor,
+            format_sig(r.load_factor, 15),
             r.status,
             r.pivots,
             r.conditions,

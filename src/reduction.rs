@@ -284,10 +284,12 @@ pub fn equilibrium_residual(
             }
         }
     }
+    // NaN-propagating maximum: a non-finite du or q must fail the certificate (f64::max drops
+    // NaN).
     res.iter()
         .zip(q)
         .map(|(r, q)| (r - q).abs())
-        .fold(0.0, f64::max)
+        .fold(0.0, |a: f64, x| if x.is_nan() || x > a { x } else { a })
         / scale
 }
 

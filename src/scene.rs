@@ -206,6 +206,27 @@ pub struct LoadSchedule {
     pub factors: Vec<f64>,
 }
 
+/// The first float of a TOML tree that is not finite (`nan`, `inf` are TOML floats), with its
+/// field path (`traction[0].value[1]`).
+fn first_non_finite(v: &toml::Value, at: String) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Some((at, *x)),
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .find_map(|(i, x)| first_non_finite(x, format!("{at}[{i}]"))),
+        toml::Value::Table(t) => t.iter().find_map(|(k, x)| {
+            let sub = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            first_non_finite(x, sub)
+        }),
+        _ => None,
+    }
+}
+
 fn invalid(path: &Path, field: impl Into<String>, message: impl Into<String>) -> SceneError {
     SceneError::Invalid {
         path: path.to_path_buf(),
@@ -226,10 +247,19 @@ impl Scene {
 
     /// Parses and validates scene text (`path` is used in messages).
     pub fn parse(text: &str, path: &Path) -> Result<Scene, SceneError> {
-        let scene: Scene = toml::from_str(text).map_err(|e| SceneError::Parse {
+        let parse_error = |e: toml::de::Error| SceneError::Parse {
             path: path.to_path_buf(),
             message: e.to_string(),
-        })?;
+        };
+        let scene: Scene = toml::from_str(text).map_err(parse_error)?;
+        let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
+        if let Some((field, x)) = first_non_finite(&toml::Value::Table(table), String::new()) {
+            return Err(invalid(
+                path,
+                field,
+                format!("must be a finite number, found {x}"),
+            ));
+        }
         scene.validate(path)?;
         Ok(scene)
     }
@@ -292,7 +322,7 @@ impl Scene {
         }
         for (i, c) in self.contact.iter().enumerate() {
             let n = (c.normal[0].powi(2) + c.normal[1].powi(2)).sqrt();
-            if (n - 1.0).abs() > 1e-9 {
+            if !((n - 1.0).abs() <= 1e-9) {
                 return Err(invalid(
                     path,
                     format!("contact[{i}].normal"),
@@ -304,6 +334,13 @@ impl Scene {
                     path,
                     format!("contact[{i}].normal_stiffness"),
                     "a positive penalty stiffness is needed unless exact = true",
+                ));
+            }
+            if !c.exact && c.tangential_stiffness.is_some_and(|t| !(t > 0.0)) {
+                return Err(invalid(
+                    path,
+                    format!("contact[{i}].tangential_stiffness"),
+                    "must be > 0 (or left out: it defaults to the normal stiffness)",
                 ));
             }
             if c.exact && c.friction != 0.0 {
@@ -327,6 +364,23 @@ impl Scene {
                     format!(
                         "'{}' is neither `ground` nor a [[rigid_body]] name",
                         c.against
+                    ),
+                ));
+            }
+        }
+        for (i, b) in self.rigid_body.iter().enumerate() {
+            if b.name == "ground" || self.rigid_body[..i].iter().any(|o| o.name == b.name) {
+                return Err(invalid(
+                    path,
+                    format!("rigid_body[{i}].name"),
+                    format!(
+                        "'{}' is {}: contacts name their body, so give it a name of its own",
+                        b.name,
+                        if b.name == "ground" {
+                            "reserved for the fixed ground"
+                        } else {
+                            "taken by an earlier rigid body"
+                        }
                     ),
                 ));
             }
@@ -403,19 +457,34 @@ impl Scene {
         let nn = mesh.nodes.len();
         let mut model = Model::new(&mesh, &self.material, 2 * self.rigid_body.len())
             .map_err(|e| invalid(path, "mesh", e))?;
-        let mut fixed = std::collections::BTreeMap::new();
+        // Prescribed value and the support that set it, per dof.
+        let mut fixed: std::collections::BTreeMap<usize, (f64, usize)> = Default::default();
         for (i, s) in self.support.iter().enumerate() {
             let set = mesh
                 .node_set(&s.set)
                 .map_err(|e| invalid(path, format!("support[{i}].set"), e))?;
             for &n in set {
                 for (j, v) in [s.x, s.y].into_iter().enumerate() {
-                    if let Some(v) = v {
-                        fixed.insert(2 * n + j, v);
+                    let Some(v) = v else { continue };
+                    if let Some(&(w, k)) = fixed.get(&(2 * n + j)).filter(|(w, _)| *w != v) {
+                        return Err(invalid(
+                            path,
+                            format!("support[{i}].{}", ["x", "y"][j]),
+                            format!(
+                                "node {n} is also in support[{k}] (set '{}') with {} = {w}, \
+                                 here {v}: a dof takes one prescribed value; give the \
+                                 shared nodes the same value or split the sets",
+                                self.support[k].set,
+                                ["x", "y"][j]
+                            ),
+                        ));
                     }
+                    fixed.insert(2 * n + j, (v, i));
                 }
             }
         }
+        let mut fixed: std::collections::BTreeMap<usize, f64> =
+            fixed.into_iter().map(|(d, (v, _))| (d, v)).collect();
         for (k, b) in self.rigid_body.iter().enumerate() {
             for (j, v) in [b.x, b.y].into_iter().enumerate() {
                 let dof = 2 * nn + 2 * k + j;
@@ -456,13 +525,16 @@ impl Scene {
                 Some(k) => Counterpart::Dofs(2 * nn + 2 * k, 2 * nn + 2 * k + 1),
                 None => Counterpart::Ground,
             };
-            for (node, length) in tributary_lengths(&mesh, edges) {
+            let nodes = tributary_lengths(&mesh, edges);
+            let mut kept = 0;
+            for &(node, length) in &nodes {
                 let x = mesh.nodes[node];
                 let clearance =
                     (x[0] - c.point[0]) * c.normal[0] + (x[1] - c.point[1]) * c.normal[1];
                 if c.max_clearance.is_some_and(|m| clearance > m) {
                     continue;
                 }
+                kept += 1;
                 let element = ContactElement {
                     dofs: (2 * node, 2 * node + 1),
                     counterpart,
@@ -480,6 +552,19 @@ impl Scene {
                     model.points.push(element.point(index));
                     index += 1;
                 }
+            }
+            if kept == 0 {
+                return Err(invalid(
+                    path,
+                    format!("contact[{i}].max_clearance"),
+                    format!(
+                        "no node of set '{}' ({} nodes) has a clearance <= {}: the contact \
+                         would have no element; raise max_clearance or check point and normal",
+                        c.set,
+                        nodes.len(),
+                        c.max_clearance.unwrap_or(f64::INFINITY)
+                    ),
+                ));
             }
         }
         Ok((mesh, model))

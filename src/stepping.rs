@@ -198,7 +198,7 @@ impl StepRecord {
 
 /// A run that stopped: the failed step's record.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; points involved: {}; {}", .0.step, .0.load_factor, .0.status, .0.pivots, .0.in_lcp, .0.involved.join("; "), .0.ray_meaning())]
+#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; points involved: {}; {}", .0.step, crate::report::format::format_sig(.0.load_factor, 15), .0.status, .0.pivots, .0.in_lcp, .0.involved.join("; "), .0.ray_meaning())]
 pub struct StepFailure(pub Box<StepRecord>);
 
 /// An analysis in progress: the model with its state, the factored K and the history.
@@ -564,11 +564,12 @@ impl Analysis {
                 continue;
             }
             if !record.certified {
-                if record.equilibrium > settings.equilibrium_tolerance {
+                if !(record.equilibrium <= settings.equilibrium_tolerance) {
                     // The LCP's certificate holds relative to |M| |z|, but du = K^-1 (q + Phi dl)
                     // does not balance q: multipliers far beyond the load's scale lost the
                     // accuracy (measured just past the Hill cylinder's limit load, where the LCP
-                    // is on the verge of having no solution: equilibrium 2.2).
+                    // is on the verge of having no solution: equilibrium 2.2), or a load too
+                    // large for f64 left it NaN.
                     record.status = LcpStatus::NumericalBreakdown;
                 }
                 self.history.push(record.clone());

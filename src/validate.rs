@@ -95,6 +95,13 @@ pub fn validate(
     selected: &[String],
 ) -> Result<Vec<SceneResult>, String> {
     let all = scene_ids(reference)?;
+    if all.is_empty() {
+        return Err(format!(
+            "no scenes in {}: a scene is a folder holding scene.toml and expected.toml; \
+             pass --reference the suite's reference folder",
+            reference.display()
+        ));
+    }
     for s in selected {
         if !all.contains(s) {
             return Err(format!(
@@ -104,11 +111,12 @@ pub fn validate(
             ));
         }
     }
-    let ids: Vec<String> = if selected.is_empty() {
-        all.clone()
-    } else {
-        selected.to_vec()
-    };
+    // In the scene order, each once (`validate a b a` runs a and b).
+    let ids: Vec<String> = all
+        .iter()
+        .filter(|id| selected.is_empty() || selected.contains(id))
+        .cloned()
+        .collect();
     let results: Vec<SceneResult> = ids.par_iter().map(|id| run_scene(reference, id)).collect();
     for r in &results {
         match (&r.outcome, &r.refs) {

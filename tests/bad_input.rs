@@ -320,3 +320,32 @@ fn fuzz_100k() {
     );
     assert!(total >= 100_000, "{total}");
 }
+
+/// A load that overflows f64 (the contact patch block's 1e6 N/m plate force times 1e300) leaves the
+/// equilibrium residual NaN: the increment is a numerical breakdown, never `Solved`.
+#[test]
+fn a_load_beyond_f64_is_a_breakdown() {
+    use epcontact::lcp::LcpStatus;
+    use epcontact::stepping::{Analysis, SolverSettings};
+    let path = Path::new("reference/patch-block-contact/scene.toml");
+    let (_, model) = Scene::read(path).unwrap().build(path).unwrap();
+    let mut an = Analysis::new(model).unwrap();
+    let rec = an.step(1e300, &SolverSettings::default());
+    assert!(rec.equilibrium.is_nan(), "{rec:?}");
+    assert_eq!(rec.status, LcpStatus::NumericalBreakdown);
+    assert!(!rec.ok());
+}
+
+/// A reference folder without scenes is an error, not "0 passed": a wrong `--reference` must
+/// not look like a passing suite.
+#[test]
+fn a_reference_folder_without_scenes_is_an_error() {
+    let dir = std::env::temp_dir().join(format!("epcontact-empty-ref-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let err = epcontact::validate::validate(&dir, &dir.join("reports"), &[])
+        .err()
+        .expect("an empty reference folder must fail");
+    assert!(err.contains("no scenes in"), "{err}");
+    assert!(!dir.join("reports").exists(), "nothing may be written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
