@@ -55,7 +55,7 @@ fn default_polygon() -> Polygon {
 }
 
 impl MohrCoulomb {
-    /// The p linear conditions and flows (Sloan 1988; formulation.md "Yield planes"):
+    /// The p linear conditions and flows (Sloan 1988):
     /// A_k sx + B_k sy + C_k txy <= E, theta_k = 2 pi k / p.
     pub fn law(&self) -> Law {
         let p = self.planes;
@@ -184,7 +184,8 @@ mod tests {
 
     #[test]
     fn plane_strain_uniaxial_compression_matches_references() {
-        // references.md: c = 0.2, phi = 40: exact 0.857803; inscribed p = 24 side midpoint 0.837570.
+        // c = 0.2, phi = 40: exact 2 c cos(phi) / (1 - sin(phi)) = 0.857803; inscribed p = 24
+        // side midpoint 0.837570.
         let s = strength(
             &mc(40.0, Polygon::Circumscribed, 24).law(),
             [0.0, -1.0, 0.0],

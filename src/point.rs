@@ -1,5 +1,5 @@
 //! The complementarity point: one abstraction for a yield condition at an integration point and
-//! for a friction / no-tension condition at a contact element (paper sec. 2; formulation.md).
+//! for a friction / no-tension condition at a contact element (paper sec. 2).
 //!
 //! A point has a strain-like vector e = B u over its dofs, an elastic law s = D (e - e_p), linear
 //! conditions f_a = a_a . s - k_a <= 0, flow directions b_a, a hardening matrix t (eq. 15) and
@@ -23,7 +23,7 @@ pub struct Law {
     /// Hardening matrix t (p x p, symmetric positive semidefinite; zero for perfect plasticity).
     pub t: DMatrix<f64>,
     /// Conditions whose complementarity variable is a *total* quantity (the contact opening):
-    /// z = accumulated + dl (formulation.md, "a contact that opened must be able to close again").
+    /// z = accumulated + dl (so that a contact that opened can close again: an incremental opening would grab in mid-air).
     pub total: Vec<bool>,
     /// Accumulated multipliers sum dl_a (for a total condition: the current opening).
     pub accumulated: DVector<f64>,

@@ -1,5 +1,7 @@
-//! The paper's reduction of one increment to an LCP in the multipliers alone (eq. 57-62, in the
-//! corrected form of formulation.md):
+//! The reduction of one increment's system (paper eq. 43-46) to an LCP in the multipliers alone,
+//! by eliminating du (the Schur complement), solved by Lemke (eq. 61-62). The paper's own eq.
+//! 57-60 write this as the KKT system of a QP with Q = C K^-1 C^T, which is M only for associated
+//! flow and leaves yield violated otherwise; M below is that of eq. 45 with du eliminated:
 //!
 //! ```text
 //! K du - Phi dl = q,  v = d - C du + U dl >= 0,  dl >= 0,  v . dl = 0
@@ -120,7 +122,8 @@ impl ColumnCache {
 }
 
 /// Forms r and, column by column as the solver reads them, M for the conditions `incl`
-/// (eq. 57-60: column j of M = U_j - C K^-1 Phi_j, from the columns K^-1 Phi of `cache`),
+/// (eq. 45 with du eliminated, see the module doc: column j of M = U_j - C K^-1 Phi_j, from the
+/// columns K^-1 Phi of `cache`),
 /// solves the LCP with Lemke (eq. 61-62),
 /// warm-started from the guessed active set `guess` (one flag per included condition; all
 /// `false` is the cold start) or, with `strategy.predictor_iterations > 0`, from the active set that a
@@ -152,6 +155,7 @@ pub fn solve_increment(
     cache: &mut ColumnCache,
     previous: Option<(&[usize], &ReducedSolution)>,
     keep_problem: bool,
+    force_scale: f64,
 ) -> ReducedSolution {
     let settings = strategy.lemke;
     let map = &stiff.map;
@@ -253,7 +257,7 @@ pub fn solve_increment(
             }
         }
     }
-    let equilibrium = equilibrium_residual(stiff, q, cs, incl, &dl, &du);
+    let equilibrium = equilibrium_residual(stiff, q, cs, incl, &dl, &du, force_scale);
     ReducedSolution {
         dl,
         du,
@@ -265,8 +269,12 @@ pub fn solve_increment(
     }
 }
 
-/// |K du - Phi dl - q|_inf / |q|_inf (|K du| is no scale: stiff contact springs make it large
-/// with forces that cancel).
+/// The out-of-balance of the second row of eq. 45 on the free dofs, |K du - Phi dl - q|_inf,
+/// over max(|q|_inf, `force_scale`). |K du| is no scale (stiff contact springs make it large
+/// with forces that cancel); `force_scale` is the increment's force level at every dof,
+/// reactions included (see [`crate::stepping::Analysis::step_with`]): a displacement-controlled
+/// increment can leave q at round-off (free dofs that the prescribed motion does not load), and
+/// a residual at round-off over it would read as O(1).
 pub fn equilibrium_residual(
     stiff: &Stiffness,
     q: &[f64],
@@ -274,9 +282,12 @@ pub fn equilibrium_residual(
     incl: &[usize],
     dl: &[f64],
     du: &[f64],
+    force_scale: f64,
 ) -> f64 {
     let mut res = stiff.apply(du);
-    let scale = q.iter().fold(f64::MIN_POSITIVE, |a, v| a.max(v.abs()));
+    let scale = q
+        .iter()
+        .fold(force_scale.max(f64::MIN_POSITIVE), |a, v| a.max(v.abs()));
     for (&c, &l) in incl.iter().zip(dl) {
         for &(g, v) in &cs.phi[c] {
             if let Some(f) = stiff.map.free[g] {

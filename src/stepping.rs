@@ -1,6 +1,7 @@
 //! The load path: each increment is one LCP (no Newton iterations). Increment n -> n+1:
 //! prescribed du_c, the residual q = F_ext(n+1) - F_int(n) - K_fc du_c (so no drift accumulates),
-//! the conditions of every point, screening, the reduced LCP (eq. 57-62), its certificate and the
+//! the conditions of every point, screening, the reduced LCP (eq. 43-46 with du eliminated,
+//! [`crate::reduction`]; Lemke eq. 61-62), its certificate and the
 //! state update. A step whose LCP has no solution is reported as data and stops the run.
 
 use crate::assembly::{add_products, dot_free, Conditions, DofMap, Stiffness, StiffnessError};
@@ -400,6 +401,13 @@ impl Analysis {
         // q = F_ext(n+1) - F_int(n) - K_fc du_c on the free dofs.
         let mut rhs = self.internal_force();
         add_products(&self.model.points, |_, p| p.stiffness(), &du_c, &mut rhs);
+        // The increment's force level at every dof, reactions included: the scale of the
+        // equilibrium certificate where q itself is at round-off
+        // ([`crate::reduction::equilibrium_residual`]).
+        let force_scale = rhs
+            .iter()
+            .zip(&self.model.load)
+            .fold(0.0f64, |a, (r, l)| a.max(r.abs()).max((to * l).abs()));
         let q: Vec<f64> = map
             .free
             .iter()
@@ -469,6 +477,7 @@ impl Analysis {
                 &mut self.columns,
                 previous.as_ref().map(|(pi, ps)| (pi.as_slice(), ps)),
                 each_lcp.is_some(),
+                force_scale,
             );
             if let (Some(f), Some(problem)) = (each_lcp.as_mut(), &sol.problem) {
                 f(passes, problem, &sol.lcp);

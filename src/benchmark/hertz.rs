@@ -12,7 +12,7 @@
 //! Recovery from the nodal contact forces F_i at x_i (half model, the axis node carries half a
 //! tributary length):
 //! - half-width: b^2 = 4 sum F_i x_i^2 / sum F_i (the second moment of an elliptical pressure is
-//!   b^2/4; the sum is a quadrature of it with O(h^2) error, references.md);
+//!   b^2/4; the sum is a quadrature of it with O(h^2) error);
 //! - peak pressure: p0 = F_0 / L_0, the force of the node on the axis over its tributary length
 //!   (a one-node average of p over [0, L_0], error O((L_0/b)^2) plus the FE error); it does not use
 //!   the estimated b, so it is an independent check of the pressure level;

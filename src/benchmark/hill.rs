@@ -230,11 +230,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     });
     out.quantity("collapse_pressure", an.factor * k);
     out.notes.push(format!(
-        "Collapse: the last solved pressure is {:.6} k; the step {:.1e} k beyond it ends as {:?} \
+        "Collapse: the last solved pressure is {:.6} k; the step {:.1e} k beyond it ends as {} \
          (for associated flow Lemke's ray proves that no solution exists). Hill: 2 ln 2 = {:.6} k.",
         an.factor,
         step * 2.0,
-        failure_status,
+        failure_status.map_or("no failure".to_string(), |st| format!("{st:?}")),
         2.0 * (b / a).ln()
     ));
     let max_piv = an.history.iter().map(|r| r.pivots).max().unwrap_or(0);

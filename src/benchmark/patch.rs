@@ -57,7 +57,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
 /// per unit factor is the force-controlled press's, so factor 1 is the same state; the schedule
 /// press (1) -> lift (-1, the plate above the block, every top contact open) -> partial return
 /// (-0.5, still open) -> re-press (1) must give zero contact force while open and reproduce the
-/// first press (formulation.md: the opening is a total quantity). While lifted, the unloaded
+/// first press (the opening is a total quantity, [`crate::point`]). While lifted, the unloaded
 /// block would float (no unique position); a pin at its bottom-left node, prescribed to the
 /// pressed state's own displacement, holds it without carrying load when pressed.
 pub fn run_contact(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {

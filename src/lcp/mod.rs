@@ -1,7 +1,7 @@
 //! Linear complementarity problems: find z >= 0 with w = q + M z >= 0 and z . w = 0.
 //!
 //! Each load increment of the paper's method is one such problem (paper eq. 45-46, 50, 61-62;
-//! `../shared/notes/formulation.md`). This module owns the problem type, the certificate computed
+//! [`crate::reduction`] forms it). This module owns the problem type, the certificate computed
 //! from the original data (never from a tableau) and the solvers.
 
 pub mod certificate;
