@@ -140,6 +140,10 @@ fn validate(reference: &std::path::Path, reports: &std::path::Path, scenes: &[St
         }
     }
     for r in &results {
+        if let Err(msg) = &r.outcome {
+            eprintln!("FAIL {} / run: the scene could not be run: {msg}", r.id);
+            continue;
+        }
         for c in r.checks.iter().filter(|c| !c.pass) {
             eprintln!(
                 "FAIL {} / {} ({}): computed {} against {} (rel. error {} > tolerance {})",

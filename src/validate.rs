@@ -122,7 +122,16 @@ pub fn validate(
         match (&r.outcome, &r.refs) {
             (Ok(o), Some(refs)) => write_scene(reports, &r.id, &r.title, o, refs, &r.checks)?,
             (Err(msg), _) => {
-                let path: PathBuf = reports.join(&r.id).join("section.md");
+                // The data and figures of an earlier run would sit next to this section as if
+                // they were its own.
+                let dir = reports.join(&r.id);
+                for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+                    let p = entry.path();
+                    if p.extension().is_some_and(|e| e == "csv" || e == "png") {
+                        std::fs::remove_file(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+                    }
+                }
+                let path: PathBuf = dir.join("section.md");
                 let text = format!(
                     "## `{}`: {}\n\n**The scene could not be run:** {msg}\n",
                     r.id, r.title

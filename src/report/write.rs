@@ -5,7 +5,7 @@
 use super::figure::{draw_panels_png, draw_png};
 use super::format::{format_sig, write_atomic};
 use crate::benchmark::{Outcome, Plot, DIGITS};
-use crate::reference::{Check, References};
+use crate::reference::{Check, Kind, References};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -69,12 +69,21 @@ pub fn write_scene(
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
     for c in checks {
-        let unit = refs
-            .expected
-            .quantity
-            .iter()
-            .find(|e| e.name == c.quantity)
-            .map_or("", |e| e.unit.as_str());
+        let expected = refs.expected.quantity.iter().find(|e| e.name == c.quantity);
+        let unit = expected.map_or("", |e| e.unit.as_str());
+        // Where the absolute floor of a physics reference governs (abs > rel |ref|), the error
+        // and the tolerance are shown absolute: the floor over a small reference would read as
+        // a relative tolerance of hundreds.
+        let floor = expected
+            .filter(|e| c.kind != Kind::Regression && e.abs > e.rel * c.reference.abs())
+            .map(|e| e.abs);
+        let (error, tolerance) = match floor {
+            Some(abs) if c.reference != 0.0 => (
+                format!("abs {}", format_sig((c.computed - c.reference).abs(), 2)),
+                format!("abs {}", format_sig(abs, 2)),
+            ),
+            _ => (format_sig(c.rel_error, 2), format_sig(c.tolerance, 2)),
+        };
         let _ = writeln!(
             md,
             "| `{}` | {} | {} | {} | {} | {} | {} | **{}** |",
@@ -83,8 +92,8 @@ pub fn write_scene(
             unit,
             format_sig(c.reference, 7),
             format_sig(c.computed, 7),
-            format_sig(c.rel_error, 2),
-            format_sig(c.tolerance, 2),
+            error,
+            tolerance,
             status(c.pass)
         );
     }
