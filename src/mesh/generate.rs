@@ -284,9 +284,36 @@ pub fn straighten(mesh: &mut Mesh) {
     }
 }
 
+/// Most cells of a generated grid: 2e6 cells are 4e6 to 1.8e7 nodes, beyond any problem the
+/// solver takes (its LCP holds the conditions of the yielding and contact points densely) and
+/// several GB of mesh; the check comes before anything is allocated.
+pub const MAX_GRID_CELLS: usize = 2_000_000;
+
+/// The grid coordinates of two axes named `names`, checked against [`MAX_GRID_CELLS`].
+fn grid_values(axes: [&Axis; 2], names: [&str; 2]) -> Result<[Vec<f64>; 2], String> {
+    let cells: Vec<usize> = axes
+        .iter()
+        .map(|a| a.segments.iter().map(|s| s.cells).sum())
+        .collect();
+    let total = cells[0].saturating_mul(cells[1]);
+    if total > MAX_GRID_CELLS {
+        return Err(format!(
+            "the {} and {} axes give {} x {} = {total} cells, more than the generator's \
+             limit of {MAX_GRID_CELLS}: use fewer cells per segment",
+            names[0], names[1], cells[0], cells[1]
+        ));
+    }
+    let values = |k: usize| {
+        axes[k]
+            .values()
+            .map_err(|e| format!("{}: {e}", names[k]))
+    };
+    Ok([values(0)?, values(1)?])
+}
+
 /// A rectangle with sides `bottom`, `right`, `top`, `left`.
 pub fn rectangle(x: &Axis, y: &Axis, pattern: Pattern) -> Result<Mesh, String> {
-    let (u, v) = (x.values()?, y.values()?);
+    let [u, v] = grid_values([x, y], ["x", "y"])?;
     Ok(mapped_grid(
         &u,
         &v,
@@ -299,7 +326,7 @@ pub fn rectangle(x: &Axis, y: &Axis, pattern: Pattern) -> Result<Mesh, String> {
 /// An annular sector: `radius` is the radial axis (m), `angle` the angular axis (degrees,
 /// counter-clockwise from +x). Sides `inner`, `end` (the last angle), `outer`, `start`.
 pub fn annular_sector(radius: &Axis, angle: &Axis, pattern: Pattern) -> Result<Mesh, String> {
-    let (r, t) = (radius.values()?, angle.values()?);
+    let [r, t] = grid_values([radius, angle], ["radius", "angle"])?;
     if r[0] <= 0.0 {
         return Err(format!(
             "annulus: the inner radius must be positive, found {}",
