@@ -811,13 +811,18 @@ mod tests {
         let mut lcp = Analysis::new(model.clone()).unwrap();
         let mut newton = Analysis::new(model).unwrap();
         let settings = NewtonSettings::default();
+        let mut agreement = Agreement::default();
+        let mut bound = 0.0;
         for &f in &factors[..4] {
             assert!(lcp.step(f, &SolverSettings::default()).ok());
             let rec = newton.step_newton(f, &settings);
             assert!(rec.ok(), "{}", rec.failure());
+            bound = agreement.add(&newton, &lcp);
         }
         let diff: Vec<f64> = lcp.u.iter().zip(&newton.u).map(|(a, b)| a - b).collect();
-        assert!(max_abs(&diff) <= AGREEMENT * max_abs(&lcp.u));
+        let du = max_abs(&diff) / max_abs(&lcp.u);
+        eprintln!("hill at 1.37: |du| / |u| = {du:.1e}, bound {bound:.1e}");
+        assert!(du <= bound, "{du:e} > {bound:e}");
         assert!(!lcp.step(1.45, &SolverSettings::default()).ok());
         let u = newton.u.clone();
         let rec = newton.step_newton(1.45, &settings);
@@ -852,16 +857,111 @@ mod tests {
         (scene, model, load)
     }
 
-    /// Newton and the LCP path solve the same discrete problem, so their answers agree up to the
-    /// error Newton's tolerance allows: |u_N - u| <= |K_t^-1| |R| <= cond(K_t) tol |u|, with
-    /// cond(K_t) at most 1.6e4 at the LCP answers of the increments below (cond_inf, measured on
-    /// the former, ungraded footing mesh). Measured agreement: 3e-15.
-    const AGREEMENT: f64 = 2e4 * 1e-8;
+    /// |F_int - F_ext|_inf on the free dofs over max(|F_ext|_inf, |reactions|_inf): Newton's
+    /// relative residual, of the current state of either path (recomputed from the stresses).
+    fn imbalance(an: &Analysis) -> f64 {
+        let reac = an.reactions();
+        let mut scale = an
+            .model
+            .load
+            .iter()
+            .fold(f64::MIN_POSITIVE, |a, l| a.max((an.factor * l).abs()));
+        let mut r = 0.0f64;
+        for (g, f) in an.stiffness.map.free.iter().enumerate() {
+            match f {
+                Some(_) => r = r.max(reac[g].abs()),
+                None => scale = scale.max(reac[g].abs()),
+            }
+        }
+        r / scale
+    }
+
+    /// An estimate of cond(K_t) = |K_t|_1 |K_t^-1|_1 (= cond_inf, K_t is symmetric) of the
+    /// consistent tangent at the converged state of `an` (the active sets of its last
+    /// increment), |K_t^-1|_1 by Hager's estimator (Higham 2002, alg. 15.1: a lower bound,
+    /// in practice within a factor 3). Infinite when K_t cannot be factored.
+    fn tangent_condition(an: &Analysis) -> f64 {
+        let mut maps: Vec<Option<ReturnMapping>> =
+            an.model.points.iter().map(ReturnMapping::new).collect();
+        let zero = vec![0.0; an.model.ndof];
+        let it = an
+            .newton_iterate(&mut maps, &zero, &LemkeSettings::default())
+            .unwrap();
+        let Ok(k) = an.newton_factor(&an.newton_tangents(&it, true).unwrap()) else {
+            return f64::INFINITY;
+        };
+        let n = k.map.nfree;
+        let kr = k.k.as_ref();
+        let (cp, v) = (kr.col_ptr(), kr.val());
+        let k_norm = (0..n)
+            .map(|j| v[cp[j]..cp[j + 1]].iter().map(|x| x.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let mut x = vec![1.0 / n as f64; n];
+        let mut inv_norm = 0.0;
+        for _ in 0..5 {
+            let y = k.solve(&x);
+            inv_norm = y.iter().map(|a| a.abs()).sum::<f64>();
+            let sign: Vec<f64> = y.iter().map(|&a| if a >= 0.0 { 1.0 } else { -1.0 }).collect();
+            let z = k.solve(&sign);
+            let (j, zj) = z
+                .iter()
+                .enumerate()
+                .fold((0, 0.0), |(bj, bv), (i, &a)| {
+                    if a.abs() > bv {
+                        (i, a.abs())
+                    } else {
+                        (bj, bv)
+                    }
+                });
+            if zj <= dot(&z, &x) {
+                break;
+            }
+            x = vec![0.0; n];
+            x[j] = 1.0;
+        }
+        k_norm * inv_norm
+    }
+
+    /// Safety factor of [`Agreement`]: 3 for Hager's estimate (a lower bound of |K_t^-1|),
+    /// 3 for the force scale (|reactions| against |K_t| |u|, and the LCP path's equilibrium
+    /// measured against its own increment), rounded up to 10.
+    const AGREEMENT_SAFETY: f64 = 10.0;
+
+    /// Newton and the LCP path solve the same discrete problem, so their answers differ by
+    /// what their residuals leave: with R_N, R_L the force imbalances of the two states
+    /// ([`imbalance`], relative to the force scale F), |u_N - u_L| <= |K_t^-1| |R_N - R_L|,
+    /// i.e. |u_N - u_L| / |u_L| <= cond(K_t) (r_N + r_L) for the increment, and the states
+    /// carry the earlier increments' differences on: the bound after increment n is
+    /// AGREEMENT_SAFETY * sum_{i <= n} cond_i (r_N,i + r_L,i + eps), with cond_i the
+    /// [`tangent_condition`] of Newton's state. The same bound holds for the footing load
+    /// (a sum of reactions, |dF| <= |K_t| |du|). Measured on the coarse footing (13
+    /// increments): cond 9.4e2 to 4.2e3, residuals 4e-16 to 1.1e-14, bound 1.1e-10 to 1.2e-9
+    /// against an agreement of at most 3.2e-15 (u) and 1.6e-15 (load); on the Hill cylinder
+    /// to 1.37 k: cond 1.4e4 to 8.2e5, bound 3.8e-7 against 3.7e-13. (The former fixed
+    /// 2e-4, from cond 2e4 times Newton's tolerance 1e-8, ignored the residuals reached.)
+    #[derive(Default)]
+    struct Agreement {
+        sum: f64,
+    }
+
+    impl Agreement {
+        /// Adds an increment both paths have converged and returns the bound.
+        fn add(&mut self, newton: &Analysis, lcp: &Analysis) -> f64 {
+            let kappa = tangent_condition(newton);
+            let (rn, rl) = (imbalance(newton), imbalance(lcp));
+            self.sum += AGREEMENT_SAFETY * kappa * (rn + rl + f64::EPSILON);
+            eprintln!(
+                "agreement at {}: cond {kappa:.2e}, r_N {rn:.1e}, r_L {rl:.1e}, bound {:.1e}",
+                newton.factor, self.sum
+            );
+            self.sum
+        }
+    }
 
     /// The coarse footing (level 0.25, displacement control): every increment Newton converges
     /// gives the LCP path's displacements and footing load; the elastic ones take one
     /// iteration (the predictor linearizes the prescribed increment). Newton stops at the
-    /// plateau (measured: increment 15 of 15, a tangent that is not positive definite), which
+    /// plateau (measured: it converges 13 of the 15 increments and fails the 14th), which
     /// must not come before increment 13.
     #[test]
     fn newton_footing_matches_the_lcp_path() {
@@ -870,6 +970,7 @@ mod tests {
         let mut lcp = Analysis::new(model.clone()).unwrap();
         let mut newton = Analysis::new(model).unwrap();
         let mut converged = 0;
+        let mut agreement = Agreement::default();
         for &f in &scene.load.factors {
             let answer = lcp.step(f, &SolverSettings::default());
             assert!(answer.ok());
@@ -878,16 +979,23 @@ mod tests {
                 break;
             }
             converged += 1;
+            let bound = agreement.add(&newton, &lcp);
             let diff: Vec<f64> = lcp.u.iter().zip(&newton.u).map(|(a, b)| a - b).collect();
-            assert!(max_abs(&diff) <= AGREEMENT * max_abs(&lcp.u), "{f}");
-            assert!(
-                (load(&newton) - load(&lcp)).abs() <= AGREEMENT * load(&lcp),
-                "{f}"
+            let (du, dq) = (
+                max_abs(&diff) / max_abs(&lcp.u),
+                (load(&newton) - load(&lcp)).abs() / load(&lcp),
             );
+            eprintln!("footing {f}: |du| / |u| = {du:.1e}, |dQ| / Q = {dq:.1e}, bound {bound:.1e}");
+            assert!(du <= bound, "{f}: {du:e} > {bound:e}");
+            assert!(dq <= bound, "{f}: {dq:e} > {bound:e}");
             if answer.active == 0 {
                 assert_eq!(rec.iterations, 1, "{f}");
             }
         }
+        eprintln!(
+            "footing: Newton converged {converged} of {} increments",
+            scene.load.factors.len()
+        );
         assert!(converged >= 13, "{converged}");
     }
 

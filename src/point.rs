@@ -150,6 +150,28 @@ impl Point {
             law.accumulated += dl;
         }
     }
+
+    /// For a continuum point with a yield law: whether the out-of-plane stress
+    /// s_z = nu (s_x + s_y) lies between the in-plane principal stresses, where the in-plane
+    /// Mohr-Coulomb criterion of the planes equals the 3D one. Plane strain keeps e_z = 0, and the
+    /// flow (b, no z component) leaves e_z^p = 0, so s_z = nu (s_x + s_y) elastically and
+    /// plastically; nu = D_01 / (D_00 + D_01) of the plane-strain D (lambda / (2 (lambda + mu))).
+    /// The bounds have a slack of 1e-12 of the stress magnitude (round-off of a point at a
+    /// hydrostatic state). None for contact points and points without a law.
+    pub fn out_of_plane_is_intermediate(&self) -> Option<bool> {
+        if !matches!(self.origin, Origin::Continuum { .. }) || self.law.is_none() {
+            return None;
+        }
+        let s = &self.stress;
+        let nu = self.d[(0, 1)] / (self.d[(0, 0)] + self.d[(0, 1)]);
+        let (mean, r) = (
+            0.5 * (s[0] + s[1]),
+            (0.25 * (s[0] - s[1]).powi(2) + s[2] * s[2]).sqrt(),
+        );
+        let sz = nu * (s[0] + s[1]);
+        let slack = 1e-12 * (mean.abs() + r);
+        Some(mean - r - slack <= sz && sz <= mean + r + slack)
+    }
 }
 
 /// The dense blocks one point contributes to the condition system.
@@ -170,6 +192,43 @@ pub struct PointBlock {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The example of a point that the in-plane criterion misjudges: s_x = s_y = -1, nu = 0.25
+    /// gives s_z = -0.5 above both in-plane principal stresses (-1, -1), so the Tresca circle in
+    /// the plane (radius 0 < c = 0.2) says elastic while 3D Tresca has (s_z - s_min) / 2 = 0.25
+    /// > c. A shear state s = (-1, -1, 0.6) has principal -0.4 and -1.6 around s_z = -0.5.
+    #[test]
+    fn out_of_plane_stress_is_flagged_outside_the_in_plane_range() {
+        let d = crate::element::plane_strain_d(1.0, 0.25);
+        let point = |s: [f64; 3]| Point {
+            dofs: vec![],
+            b: DMatrix::zeros(3, 0),
+            d: DMatrix::from_fn(3, 3, |i, j| d[(i, j)]),
+            weight: 1.0,
+            stress: DVector::from_row_slice(&s),
+            law: Some(
+                crate::material::MohrCoulomb {
+                    cohesion: 0.2,
+                    friction_angle: 0.0,
+                    dilatancy_factor: 1.0,
+                    planes: 24,
+                    polygon: crate::material::Polygon::Inscribed,
+                    hardening: 0.0,
+                }
+                .law(),
+            ),
+            origin: Origin::Continuum {
+                element: 0,
+                gauss: 0,
+            },
+            position: [0.0, 0.0],
+        };
+        assert_eq!(point([-1.0, -1.0, 0.0]).out_of_plane_is_intermediate(), Some(false));
+        assert_eq!(point([-1.0, -1.0, 0.6]).out_of_plane_is_intermediate(), Some(true));
+        let mut no_law = point([-1.0, -1.0, 0.0]);
+        no_law.law = None;
+        assert_eq!(no_law.out_of_plane_is_intermediate(), None);
+    }
 
     /// A 1D bar point: e = u, D = E, one condition s <= k (associated). Hand values:
     /// C = w E, Phi = w E, U = w E, d = -w (s - k).

@@ -147,6 +147,12 @@ pub struct StepRecord {
     pub feasibility: f64,
     /// The LCP solved and every condition is feasible within the tolerance.
     pub certified: bool,
+    /// Continuum points with a yield law whose out-of-plane stress s_z = nu (s_x + s_y) is not
+    /// between their in-plane principal stresses after the increment: there the planes' in-plane
+    /// Mohr-Coulomb criterion is not the 3D one ([`crate::point::Point::out_of_plane_is_intermediate`]).
+    pub out_of_plane_outside: usize,
+    /// Continuum points with a yield law, those that `out_of_plane_outside` checks.
+    pub out_of_plane_checked: usize,
     /// For an increment without a solution: the points whose conditions are basic (z > 0) in
     /// Lemke's last basis, e.g. the points on the ray (at most 12 listed).
     pub involved: Vec<String>,
@@ -500,6 +506,8 @@ impl Analysis {
                 complementarity: sol.lcp.certificate.complementarity,
                 feasibility: 0.0,
                 certified: false,
+                out_of_plane_outside: 0,
+                out_of_plane_checked: 0,
                 involved: Vec::new(),
                 spectrum: None,
             };
@@ -607,6 +615,14 @@ impl Analysis {
             for (u, d) in self.u.iter_mut().zip(&du) {
                 *u += d;
             }
+            let checks: Vec<bool> = self
+                .model
+                .points
+                .iter()
+                .filter_map(|p| p.out_of_plane_is_intermediate())
+                .collect();
+            record.out_of_plane_checked = checks.len();
+            record.out_of_plane_outside = checks.iter().filter(|&&ok| !ok).count();
             self.factor = to;
             self.history.push(record.clone());
             return record;

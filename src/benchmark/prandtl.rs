@@ -578,6 +578,17 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         }
     }
     out.history = main_history;
+    let nu = scene.material[0].poisson;
+    out.notes.push(format!(
+        "Out-of-plane stress (the line after the certificate): the planes, like Prandtl's N_c and \
+         every plane-strain limit analysis, are an in-plane criterion. With Tresca, s_z = nu (s_x \
+         + s_y) leaves the in-plane principal range where the mean stress exceeds c / (1 - 2 nu) \
+         = {:.3} c in magnitude (nu = {nu}), which Prandtl's field reaches in the active wedge \
+         and the inner fan (mean stress down to -(1 + pi) c). A 3D Tresca material would yield \
+         there on a face that involves s_z; the benchmark keeps the in-plane criterion of the \
+         reference.",
+        1.0 / (1.0 - 2.0 * nu)
+    ));
     out.notes.push(format!(
         "Pivots per increment (all screening passes summed) against the paper's bound \
          L + l + 2 (sec. 4.2; L = yield points, l = 0 contacts), associated runs: {}.",

@@ -126,20 +126,74 @@ mod tests {
         Lcp { m, q }
     }
 
+    /// cond_inf(M_JJ) = |M_JJ|_inf |M_JJ^-1|_inf for the support J (1 for an empty J).
+    fn kappa_of_support(lcp: &Lcp, z: &[f64]) -> f64 {
+        let j: Vec<usize> = (0..z.len()).filter(|&i| z[i] > 0.0).collect();
+        if j.is_empty() {
+            return 1.0;
+        }
+        let k = j.len();
+        let mjj = Mat::from_fn(k, k, |a, b| lcp.m[(j[a], j[b])]);
+        let inv = faer::linalg::solvers::DenseSolveCore::inverse(&mjj.partial_piv_lu());
+        let norm = |a: &Mat<f64>| {
+            (0..k)
+                .map(|r| (0..k).map(|c| a[(r, c)].abs()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        norm(&mjj) * norm(&inv)
+    }
+
+    /// Forward-error constant of the z comparison (as K_FWD in tests/lcp.rs).
+    const K_FWD: f64 = 16.0;
+
+    /// The warm start from the predicted set reaches the cold start's z. Both are Lemke
+    /// solutions of the same SPD (hence P-matrix) LCP, whose solution is unique: z_J solves
+    /// M_JJ z_J = -q_J on the support J, and each of the two Gauss-Jordan/refined solves has a
+    /// forward error of about n eps kappa z_scale, with kappa = cond_inf(M_JJ) and z_scale =
+    /// max(|z|_inf, |q|_inf / |M|_inf) (the bound of tests/lcp.rs), so they differ by at most
+    /// 2 n eps kappa z_scale; allowed: K_FWD = 16 times that unit (a factor 8 for the
+    /// constants of the elimination bounds). Measured: kappa 12 to 24, worst error 4e-3 units.
+    /// The pivots are measured, not bounded: a failed warm attempt plus its cold fallback can
+    /// take more pivots than the cold start alone (only a converged prediction has a known
+    /// count, 0).
     #[test]
     fn pdas_predicts_lemkes_active_set() {
+        let n = 40;
+        let mut worst = 0.0f64;
         for seed in 0..5 {
-            let lcp = spd(40, seed);
+            let lcp = spd(n, seed);
             let cold = solve_lemke(&lcp, &LemkeSettings::default());
             let (sol, info) = solve_pdas_lemke(&lcp, &LemkeSettings::default(), None, 50);
+            assert_eq!(cold.status, LcpStatus::Solved);
             assert_eq!(sol.status, LcpStatus::Solved);
-            assert!(sol.pivots <= cold.pivots);
-            let same = sol
+            let kappa = kappa_of_support(&lcp, &cold.z);
+            // z scale of the certificate module: max(|z|_inf, |q|_inf / |M|_inf).
+            let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            let m_inf = (0..n)
+                .map(|r| (0..n).map(|c| lcp.m[(r, c)].abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            let zs = inf(&cold.z).max(inf(&lcp.q) / m_inf);
+            let unit = n as f64 * f64::EPSILON * kappa * zs;
+            let err = sol
                 .z
                 .iter()
                 .zip(&cold.z)
-                .all(|(a, b)| (a - b).abs() <= 1e-9 * (1.0 + b.abs()));
-            assert!(same, "seed {seed}: pdas + Lemke differs from cold Lemke");
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            worst = worst.max(err / unit);
+            eprintln!(
+                "pdas seed {seed}: converged {} in {} iterations, pivots {} (cold {}), \
+                 kappa {kappa:.2e}, |z - z_cold| = {err:.1e} = {:.1e} n eps kappa z_scale",
+                info.converged,
+                info.iterations,
+                sol.pivots,
+                cold.pivots,
+                err / unit
+            );
+            assert!(
+                err <= K_FWD * unit,
+                "seed {seed}: pdas + Lemke differs from cold Lemke by {err:e} > {:e}",
+                K_FWD * unit
+            );
             if info.converged {
                 assert_eq!(
                     sol.pivots, 0,
@@ -147,5 +201,6 @@ mod tests {
                 );
             }
         }
+        eprintln!("pdas: worst |z - z_cold| / (n eps kappa z_scale) = {worst:.1e}");
     }
 }

@@ -128,6 +128,22 @@ pub fn write_scene(
             worst_cp,
             worst_fe
         );
+        if let Some(r) = h
+            .iter()
+            .filter(|r| r.out_of_plane_checked > 0)
+            .max_by_key(|r| r.out_of_plane_outside)
+        {
+            let _ = writeln!(
+                md,
+                "\nOut-of-plane stress: s_z = nu (s_x + s_y) lies outside the in-plane principal \
+                 stresses, where the planes' in-plane criterion is not the 3D Mohr-Coulomb \
+                 criterion, at {} of {} yield points at most (increment {}, load factor {}).",
+                r.out_of_plane_outside,
+                r.out_of_plane_checked,
+                r.step,
+                format_sig(r.load_factor, 4)
+            );
+        }
     }
     for n in &outcome.notes {
         let _ = writeln!(md, "\n{n}");

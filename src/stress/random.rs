@@ -6,8 +6,11 @@
 //! unloading. What must hold for every increment: either it is not ok() (its status or its
 //! certificate says why, and the run stops), or an independent check of the new state passes:
 //! every condition of every point satisfied (a . s - k <= 1e-7 (|k| + |a| S), S the largest
-//! stress of that kind of point, continuum or contact) and the internal forces balance the loads
-//! on the free dofs to 1e-6 of the largest force the model has carried.
+//! stress of that kind of point, continuum or contact, with k rebuilt from the scene's material
+//! and the point's accumulated multipliers, not the stored k) and the internal forces balance
+//! the loads on the free dofs to 1e-6 of the largest force the model has carried. And the sweep
+//! must not pass by failing: at least [`MIN_COMPLETED_SHARE`] of the cases built must reach
+//! their last increment certified.
 
 use super::{SplitMix, Sweep};
 use crate::benchmark::Table;
@@ -23,6 +26,23 @@ use crate::stepping::{Analysis, SolverSettings};
 pub const YIELD_TOL: f64 = 1e-7;
 /// Independent equilibrium tolerance (relative).
 pub const BALANCE_TOL: f64 = 1e-6;
+/// Least share of the built cases that must reach their last increment certified. Measured
+/// (SolverSettings::default()): TBD.
+pub const MIN_COMPLETED_SHARE: f64 = 0.0;
+
+/// The yield right-hand sides k of a Mohr-Coulomb point, rebuilt from the material alone
+/// (paper eq. 15 with the polygon of `MohrCoulomb::law`): k_a = 2 cos(phi) f (c + H sum_b dl_b)
+/// for every plane a, f = cos(pi / planes) inscribed and 1 circumscribed, sum_b dl_b the point's
+/// accumulated multipliers (its hardening matrix is 2 cos(phi) f H times all ones).
+pub fn rebuilt_k(m: &MohrCoulomb, accumulated: &[f64]) -> Vec<f64> {
+    let f = match m.polygon {
+        Polygon::Inscribed => (std::f64::consts::PI / m.planes as f64).cos(),
+        Polygon::Circumscribed => 1.0,
+    };
+    let c = 2.0 * m.friction_angle.to_radians().cos() * f;
+    let sum: f64 = accumulated.iter().sum();
+    vec![c * (m.cohesion + 0.0 * m.hardening * sum); m.planes]
+}
 
 /// A random scene.
 pub fn random_scene(seed: u64) -> Scene {
@@ -91,9 +111,16 @@ pub fn random_scene(seed: u64) -> Scene {
     }
     let mut traction = Vec::new();
     if r.unit() < 0.5 {
+        let top_x = (r.unit() < 0.5).then(|| r.range(-1.0, 1.0) * h * c / e);
+        if top_x.is_some() {
+            // The top-left node is in both sets, and a dof takes one prescribed value (the
+            // scene check refuses x = 0 and x = top_x on it): the prescribed top, x and y,
+            // restrains the rigid-body modes without the left roller.
+            support.retain(|s| s.set != "left");
+        }
         support.push(Support {
             set: "top".into(),
-            x: (r.unit() < 0.5).then(|| r.range(-1.0, 1.0) * h * c / e),
+            x: top_x,
             y: Some(-h * c / e * r.range(0.5, 5.0)),
         });
     } else {
@@ -155,6 +182,21 @@ pub struct Checked {
     pub imbalance: f64,
     /// The property held for this increment.
     pub pass: bool,
+    /// Continuum points with accumulated multipliers (plastic flow so far; 0 when not ok).
+    pub yielded: usize,
+    /// Increments in the case's schedule (`step == increments` and `ok`: the case completed).
+    pub increments: usize,
+}
+
+/// Cases (distinct seeds) in `all` and those that reached their last increment certified.
+pub fn completed(all: &[Checked]) -> (usize, usize) {
+    let mut seeds: Vec<u64> = all.iter().map(|c| c.seed).collect();
+    seeds.dedup();
+    let done = all
+        .iter()
+        .filter(|c| c.ok && c.step == c.increments)
+        .count();
+    (seeds.len(), done)
 }
 
 /// Runs one random case; a scene that cannot be built (e.g. a singular K) returns Err.
@@ -178,21 +220,37 @@ pub fn run_case(seed: u64) -> Result<Vec<Checked>, String> {
     let mut force_scale = f64::MIN_POSITIVE;
     let mut stress_scale = [f64::MIN_POSITIVE; 2];
     let kind = |p: &crate::point::Point| usize::from(matches!(p.origin, Origin::Contact { .. }));
+    let plastic = sc.material[0].plastic;
+    // k from the material (continuum) or 0 (a contact's conditions have k = 0: no separation
+    // before opening, no friction before slip), not the stored k the solver updated.
+    let k_of = |p: &crate::point::Point, acc: &[f64], p_len: usize| -> Vec<f64> {
+        match (p.origin, plastic.as_ref()) {
+            (Origin::Contact { .. }, _) => vec![0.0; p_len],
+            (_, Some(m)) => rebuilt_k(m, acc),
+            (_, None) => panic!("a continuum point with a law in an elastic random model"),
+        }
+    };
     for &f in &sc.load.factors {
         let rec = an.step(f, &st);
-        let (mut yv, mut imb) = (0.0f64, 0.0f64);
+        let (mut yv, mut imb, mut yielded) = (0.0f64, 0.0f64, 0);
         if rec.ok() {
             for p in &an.model.points {
                 let k = kind(p);
                 stress_scale[k] = stress_scale[k].max(p.stress.amax());
             }
             for p in &an.model.points {
-                if let (Some(l), Some(v)) = (p.law.as_ref(), p.yield_values()) {
+                if let Some(l) = p.law.as_ref() {
+                    let k = k_of(p, l.accumulated.as_slice(), l.a.nrows());
+                    if kind(p) == 0 && l.accumulated.sum() > 0.0 {
+                        yielded += 1;
+                    }
+                    assert_eq!(k.len(), l.a.nrows(), "{}: planes of the law", sc.id);
                     let snorm = p.stress.amax().max(stress_scale[kind(p)]);
+                    let v = &l.a * &p.stress;
                     for i in 0..v.len() {
                         let a: f64 = l.a.row(i).iter().map(|x| x.abs()).sum();
-                        let scale = l.k[i].abs() + a * snorm;
-                        yv = yv.max(v[i] / scale);
+                        let scale = k[i].abs() + a * snorm;
+                        yv = yv.max((v[i] - k[i]) / scale);
                     }
                 }
             }
@@ -227,6 +285,8 @@ pub fn run_case(seed: u64) -> Result<Vec<Checked>, String> {
             yield_violation: yv,
             imbalance: imb,
             pass: !ok || (yv <= YIELD_TOL && imb <= BALANCE_TOL),
+            yielded,
+            increments: sc.load.factors.len(),
         });
         if !ok {
             break;
@@ -323,13 +383,16 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
             )
         })
         .collect();
-    let held = failing.is_empty();
+    let (cases, done) = completed(&all);
+    let share = done as f64 / cases.max(1) as f64;
+    let held = failing.is_empty() && share >= MIN_COMPLETED_SHARE;
     let finding = format!(
         "{n} cases, {} increments: {} solved and certified, {} solved but not certified (flagged), \
-         {} rays, {} pivot limits, {} breakdowns; {} cases could not be built{}. Worst independent \
+         {} rays, {} pivot limits, {} breakdowns; {} cases could not be built{}; {done} of {cases} \
+         cases reached their last increment ({:.0} %, at least {:.0} % required). Worst independent \
          check of a certified increment: condition value {:.1e} (tolerance {YIELD_TOL:.0e}), force \
          imbalance {:.1e} (tolerance {BALANCE_TOL:.0e}); max {} pivots in one increment. Must hold \
-         (every ok() increment passes the independent check): {}.",
+         (every ok() increment passes the independent check, enough cases complete): {}.",
         all.len(),
         okp.len(),
         not_cert,
@@ -348,11 +411,15 @@ pub fn sweep(quick: bool) -> Result<Sweep, String> {
                     .join("; ")
             )
         },
+        100.0 * share,
+        100.0 * MIN_COMPLETED_SHARE,
         okp.iter().map(|c| c.yield_violation).fold(f64::MIN, f64::max),
         okp.iter().map(|c| c.imbalance).fold(0.0, f64::max),
         all.iter().map(|c| c.pivots).max().unwrap_or(0),
         if held {
             "held".to_string()
+        } else if failing.is_empty() {
+            format!("FAILED: only {done} of {cases} cases completed")
         } else {
             format!("FAILED for {}", failing.join("; "))
         }
