@@ -39,7 +39,12 @@ pub struct MohrCoulomb {
     /// Inscribed or circumscribed polygon.
     #[serde(default = "default_polygon")]
     pub polygon: Polygon,
-    /// Linear isotropic hardening modulus H (Pa): c = c0 + H kappa, kappa = sum dl.
+    /// Linear isotropic hardening modulus H (Pa): c = c0 + H kappa, kappa = sum dl (t of paper
+    /// eq. 15: t_ab = 2 cos(phi) f H with f = cos(pi/p) for the inscribed polygon, 1 for the
+    /// circumscribed). kappa is not a strain: on a Tresca face the flow b = (cos theta,
+    /// -cos theta, 2 sin theta) gives the plastic engineering shear strain gamma_p = 2 kappa, so
+    /// the shear yield stress rises as d tau_y / d gamma_p = f H / 2: enter twice the shear
+    /// hardening modulus (over f).
     #[serde(default)]
     pub hardening: f64,
 }

@@ -112,17 +112,21 @@ impl Model {
 
 impl Model {
     /// Adds the consistent nodal loads of a body force b(x) (N/m^3), integrated with the
-    /// degree-5 rule on each (isoparametric) element.
+    /// degree-5 rule on each (isoparametric) element (paper eq. 42's load vector).
+    ///
+    /// # Panics
+    /// On an element with det J <= 0 at a point of that rule, which a mesh that passed
+    /// [`Mesh::check`] does not have.
     pub fn add_body_force(&mut self, mesh: &Mesh, force: &dyn Fn([f64; 2]) -> [f64; 2]) {
         for e in &mesh.elements {
             let coords = mesh.coords(e);
             for &(xi, eta, w) in ElementKind::error_rule() {
-                if let Some((gp, det)) = crate::element::evaluate(e.kind, &coords, xi, eta) {
-                    let b = force(gp.position);
-                    for (k, &node) in e.nodes.iter().enumerate() {
-                        for (j, bj) in b.iter().enumerate() {
-                            self.load[2 * node + j] += w * det * gp.n[k] * bj;
-                        }
+                let (gp, det) = crate::element::evaluate(e.kind, &coords, xi, eta)
+                    .expect("Mesh::check ensures det J > 0 at the degree-5 rule's points");
+                let b = force(gp.position);
+                for (k, &node) in e.nodes.iter().enumerate() {
+                    for (j, bj) in b.iter().enumerate() {
+                        self.load[2 * node + j] += w * det * gp.n[k] * bj;
                     }
                 }
             }

@@ -115,7 +115,15 @@ impl Mesh {
                 }
                 used[n] = true;
             }
-            if crate::element::gauss_points(e.kind, &self.coords(e)).is_none() {
+            // det J > 0 at the stiffness rule's points and at the degree-5 rule's, with which
+            // body forces and errors are integrated (a curved T6 / T10 can pass the one and not
+            // the other).
+            let coords = self.coords(e);
+            let inverted = crate::element::gauss_points(e.kind, &coords).is_none()
+                || crate::element::ElementKind::error_rule().iter().any(|&(xi, eta, _)| {
+                    crate::element::evaluate(e.kind, &coords, xi, eta).is_none()
+                });
+            if inverted {
                 return Err(format!(
                     "element {i} (nodes {:?}) is inverted or degenerate: det J <= 0; list its corners counter-clockwise",
                     e.nodes
@@ -126,5 +134,49 @@ impl Mesh {
             return Err(format!("node {n} is not used by any element"));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::element::{evaluate, gauss_points, ElementKind};
+
+    /// A T6 on the reference triangle whose mid-side node 3 is pulled toward corner 0 along the
+    /// side: det J = 0 moves from outside the element into it, first past the degree-5 rule's
+    /// points near corner 0 (at 0.101) and only later past the stiffness rule's (at 1/6). Some
+    /// pull in between passes the stiffness rule alone; `check` must still refuse it, since body
+    /// forces are integrated with the degree-5 rule.
+    #[test]
+    fn check_refuses_an_element_inverted_only_at_the_degree_5_rule() {
+        let mesh_with = |x3: f64| Mesh {
+            nodes: vec![
+                [0.0, 0.0],
+                [1.0, 0.0],
+                [0.0, 1.0],
+                [x3, 0.0],
+                [0.5, 0.5],
+                [0.0, 0.5],
+            ],
+            elements: vec![Element {
+                kind: ElementKind::T6,
+                nodes: (0..6).collect(),
+                material: 0,
+            }],
+            node_sets: BTreeMap::new(),
+            edge_sets: BTreeMap::new(),
+        };
+        let found = (1..500).map(|k| 0.5 - 0.5 * k as f64 / 500.0).find(|&x3| {
+            let m = mesh_with(x3);
+            let c = m.coords(&m.elements[0]);
+            gauss_points(ElementKind::T6, &c).is_some()
+                && ElementKind::error_rule()
+                    .iter()
+                    .any(|&(xi, eta, _)| evaluate(ElementKind::T6, &c, xi, eta).is_none())
+        });
+        let x3 = found.expect("a pull between the two rules' thresholds exists");
+        let err = mesh_with(x3).check().unwrap_err();
+        assert!(err.contains("inverted or degenerate"), "{err}");
+        assert!(mesh_with(0.5).check().is_ok());
     }
 }
