@@ -32,9 +32,9 @@ pub struct ContactElement {
     pub normal: [f64; 2],
     /// Tributary length L (m).
     pub length: f64,
-    /// Normal stiffness per unit length E_n (Pa/m per m).
+    /// Normal stiffness per unit length E_n (Pa/m).
     pub normal_stiffness: f64,
-    /// Tangential stiffness per unit length E_t.
+    /// Tangential stiffness per unit length E_t (Pa/m).
     pub tangential_stiffness: f64,
     /// Coulomb friction coefficient mu.
     pub friction: f64,

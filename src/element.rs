@@ -327,7 +327,8 @@ mod tests {
 
     #[test]
     fn error_rule_integrates_quintic_exactly() {
-        // int over reference triangle of xi^5 = 5! 0! 2!/(7!) ... = 1/42
+        // int over the reference triangle of xi^a eta^b = a! b! / (a + b + 2)!: xi^5 gives
+        // 5! 0! / 7! = 1/42
         let s: f64 = ElementKind::error_rule()
             .iter()
             .map(|&(x, _, w)| w * x.powi(5))

@@ -88,7 +88,8 @@ impl Point {
         self.b.transpose() * d * &self.b * self.weight
     }
 
-    /// Adds w B^T s to the global internal force vector.
+    /// Adds w B^T s to the global internal force vector (the stress term of the virtual work
+    /// equation, paper eq. 27-28).
     pub fn add_internal_force(&self, f: &mut [f64]) {
         self.add_internal_force_of(&self.stress, f);
     }
@@ -106,8 +107,8 @@ impl Point {
         self.law.as_ref().map(|l| &l.a * &self.stress - &l.k)
     }
 
-    /// The condition blocks of this point (eq. 42-43): C rows w a^T D B, Phi columns w B^T D b,
-    /// U = w (a^T D b^T + t), d = -w f^0, and the shift of total conditions.
+    /// The condition blocks of this point (eq. 42-43): C rows w a D B, Phi columns w B^T D b^T,
+    /// U = w (a D b^T + t), d = -w f^0, and the shift of total conditions (a, b: p x ns).
     pub fn emit(&self) -> Option<PointBlock> {
         let law = self.law.as_ref()?;
         let w = self.weight;
@@ -133,7 +134,9 @@ impl Point {
         })
     }
 
-    /// The stress after a step, s + D (B du - sum b dl), without changing the state.
+    /// The stress after a step, s + D (B du - sum b dl), without changing the state (eq. 7 and
+    /// 12-13: the elastic part of the strain increment, the plastic part from the flow of eq. 6
+    /// and 11).
     pub fn stress_after(&self, du: &[f64], dl: Option<&DVector<f64>>) -> DVector<f64> {
         let mut e = &self.b * self.gather(du);
         if let (Some(law), Some(dl)) = (self.law.as_ref(), dl) {
