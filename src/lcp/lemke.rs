@@ -842,12 +842,17 @@ fn complementary_pivots(
 }
 
 /// The end of a path that stopped with z0 basic (`status`: a ray or the pivot limit), unless
-/// the point reached is already a certified solution: z0 basic at (about) 0 leaves w = q + M z
-/// complementary to z, which the certificate of [`finish`] tells (z0 > 0 breaks z_i w_i = 0 by
-/// z_i d_i z0 on every basic z_i). Such a path is `Solved`, without a basis to continue from.
+/// the point reached is already a solution: z0 basic at 0 (within `TIE_TOLERANCE` of the
+/// rounding scale of its row, as a tie of [`lexmin`]) leaves w = q + M z complementary to z, and
+/// the certificate of [`finish`] must hold too. Such a path is `Solved`, without a basis to
+/// continue from.
 fn complementary_or(lcp: LcpView, wk: &Work, status: LcpStatus, pivots: usize) -> LcpSolution {
+    let z0_row = wk.inv.basis.iter().position(|&v| v == 2 * wk.n);
+    let z0_is_zero = z0_row.is_some_and(|r| {
+        wk.b[r].abs() <= TIE_TOLERANCE * wk.inv.row_abs_dot(r, lcp.q)
+    });
     let sol = finish(lcp, wk.z(), LcpStatus::Solved, pivots);
-    if sol.status == LcpStatus::Solved {
+    if z0_is_zero && sol.status == LcpStatus::Solved {
         return sol;
     }
     LcpSolution { status, ..sol }
