@@ -901,18 +901,18 @@ mod tests {
         for _ in 0..5 {
             let y = k.solve(&x);
             inv_norm = y.iter().map(|a| a.abs()).sum::<f64>();
-            let sign: Vec<f64> = y.iter().map(|&a| if a >= 0.0 { 1.0 } else { -1.0 }).collect();
-            let z = k.solve(&sign);
-            let (j, zj) = z
+            let sign: Vec<f64> = y
                 .iter()
-                .enumerate()
-                .fold((0, 0.0), |(bj, bv), (i, &a)| {
-                    if a.abs() > bv {
-                        (i, a.abs())
-                    } else {
-                        (bj, bv)
-                    }
-                });
+                .map(|&a| if a >= 0.0 { 1.0 } else { -1.0 })
+                .collect();
+            let z = k.solve(&sign);
+            let (j, zj) = z.iter().enumerate().fold((0, 0.0), |(bj, bv), (i, &a)| {
+                if a.abs() > bv {
+                    (i, a.abs())
+                } else {
+                    (bj, bv)
+                }
+            });
             if zj <= dot(&z, &x) {
                 break;
             }

@@ -312,3 +312,224 @@ factors = [1.0, 2.0]
         );
     }
 }
+
+/// Steps to load factor `factor` with the external load F = (fx, fy) at that factor (the load
+/// vector is set to F / factor; factors are powers of two, so F is reproduced exactly).
+fn step_to_load(an: &mut Analysis, factor: f64, fx: f64, fy: f64) {
+    an.model.load = vec![fx / factor, fy / factor];
+    step_ok(an, factor);
+}
+
+/// (P_t, P_n, net slip acc_+ - acc_-, opening) of the frictional contact.
+fn friction_state(an: &Analysis) -> (f64, f64, f64, f64) {
+    let p = contact(an);
+    let acc = &p.law.as_ref().unwrap().accumulated;
+    (p.stress[0], p.stress[1], acc[0] - acc[1], acc[2])
+}
+
+/// Press - lift - re-press with the tangential load T held, on the friction test's contact
+/// (L = 1, L E_t = L E_n = 1e3, mu = 0.5) and x spring k_x = 1e3, plus a y spring k_y = 1e3 so
+/// that a lift has an equilibrium (without it only the contact holds y: any pull is a ray and
+/// F_y = 0 leaves the opening undetermined, see the next test). K = diag(2e3, 2e3) throughout.
+///
+/// Normal and tangential decouple: the flows are (+-1, 0) and (0, 1), so u_y, P_n and the
+/// opening depend on F_y only, and P_n fixes the friction capacity mu |P_n|.
+/// 1. Press, F = (T, -20): u_y = -20 / 2e3 = -0.01, P_n = L E_n u_y = -10, capacity 5, as in
+///    the friction test. Stick if |T| / 2 <= 5: P_t = T / 2, u_x = T / 2e3, slip 0. Otherwise
+///    P_t = 5 sign T, u_x = (T - P_t) / k_x, slip = u_x - P_t / (L E_t).
+/// 2. Lift, F = (T, +10): open, u_y = 10 / k_y = 0.01 = opening (total), P_n = 0, so the
+///    capacity is 0 and P_t = 0: u_x = T / k_x, and P_t = L E_t (u_x - slip) = 0 gives
+///    slip = T / k_x (the spring pulls the free node to its rest point; the split of the two
+///    slip multipliers is not unique there, their difference is).
+/// 3. Re-press, F = (T, -20): normal as in 1 (u_y = -0.01, P_n = -10, opening 0). Tangential:
+///    F_x is unchanged, so q_x = T - (k_x u_x + P_t) = 0 and the stick trial has du_x = 0,
+///    P_t = 0, which satisfies |P_t| <= 5 with both friction multipliers 0. It is the only
+///    solution: slip dl_+ > 0 needs P_t = +5, but x equilibrium (k_x + L E_t) du_x = L E_t dl_+
+///    gives P_t = L E_t (du_x - dl_+) = -dl_+ / 2 < 0 (and symmetrically for dl_-). So the
+///    re-press sticks with P_t = 0, u_x = T / k_x and slip = T / k_x unchanged: it does NOT
+///    repeat the first press's tangential state (history dependence), only its normal one.
+/// Round-off as in the file's header: 2x2 systems, cond 1, TOL relative.
+#[rstest]
+#[case::stick_positive(2.0)]
+#[case::stick_negative(-8.0)]
+#[case::slip_positive(16.0)]
+#[case::slip_negative(-16.0)]
+fn friction_press_lift_repress_cycle(#[case] t: f64) {
+    let (kx, ket, cap) = (1.0e3, 1.0e3, 5.0);
+    let c = ground_contact(1.0, 1.0e3, 1.0e3, 0.5, 0.0);
+    let m = model(
+        2,
+        vec![spring(0, kx), spring(1, 1.0e3), c.point(0)],
+        vec![0.0, 0.0],
+        vec![],
+    );
+    let mut an = Analysis::new(m).unwrap();
+    // 1. press
+    step_to_load(&mut an, 1.0, t, -20.0);
+    let (pt1, ux1) = if t.abs() / 2.0 <= cap {
+        (t / 2.0, t / 2.0e3)
+    } else {
+        let pt = cap * t.signum();
+        (pt, (t - pt) / kx)
+    };
+    let slip1 = ux1 - pt1 / ket;
+    let (pt, pn, slip, open) = friction_state(&an);
+    assert!(close(pn, -10.0, 10.0), "press P_n = {pn}");
+    assert!(close(pt, pt1, 10.0), "press P_t = {pt} (expected {pt1})");
+    assert!(close(an.u[0], ux1, 0.01), "press u_x = {}", an.u[0]);
+    assert!(close(an.u[1], -0.01, 0.01), "press u_y = {}", an.u[1]);
+    assert!(
+        close(slip, slip1, 0.01),
+        "press slip {slip} (expected {slip1})"
+    );
+    assert!(open.abs() <= TOL * 0.01, "press opening {open}");
+    // 2. lift, T held
+    step_to_load(&mut an, 2.0, t, 10.0);
+    let (pt, pn, slip, open) = friction_state(&an);
+    assert!(pn.abs() <= TOL * 10.0, "lifted P_n = {pn}");
+    assert!(pt.abs() <= TOL * 10.0, "lifted P_t = {pt}");
+    assert!(
+        close(an.u[0], t / kx, 0.01),
+        "lifted u_x = {} (expected {})",
+        an.u[0],
+        t / kx
+    );
+    assert!(close(an.u[1], 0.01, 0.01), "lifted u_y = {}", an.u[1]);
+    assert!(close(open, 0.01, 0.01), "lifted opening {open}");
+    assert!(close(slip, t / kx, 0.01), "lifted slip {slip}");
+    // 3. re-press, T held
+    step_to_load(&mut an, 4.0, t, -20.0);
+    let (pt, pn, slip, open) = friction_state(&an);
+    assert!(close(pn, -10.0, 10.0), "re-press P_n = {pn}");
+    assert!(close(an.u[1], -0.01, 0.01), "re-press u_y = {}", an.u[1]);
+    assert!(open.abs() <= TOL * 0.01, "re-press opening {open}");
+    assert!(
+        pt.abs() <= TOL * 10.0,
+        "re-press P_t = {pt} (expected 0: stick where it landed)"
+    );
+    assert!(
+        close(an.u[0], t / kx, 0.01),
+        "re-press u_x = {} (expected {})",
+        an.u[0],
+        t / kx
+    );
+    assert!(close(slip, t / kx, 0.01), "re-press slip {slip}");
+    // Equilibrium of the node in x and y.
+    assert!(close(kx * an.u[0] + pt, t, 10.0));
+    assert!(close(1.0e3 * an.u[1] + pn, -20.0, 10.0));
+}
+
+/// The friction test's model exactly (no y spring: only the contact holds y, K = diag(2e3,
+/// 1e3)): press F = (T, -10) as there, remove the normal force (F = (T, 0)), re-press
+/// F = (T, -10).
+/// Unloaded: y equilibrium gives P_n = F_y = 0, so the capacity is 0, P_t = 0, u_x = T / k_x
+/// and slip = T / k_x. u_y is not determined: P_n = L E_n (u_y - opening) = 0 holds for every
+/// opening >= 0 (v_n = -P_n = 0 whatever z_n), so only u_y = opening >= 0 is asserted.
+/// Re-press: as in the previous test's step 3 (q_x = 0, stick trial P_t = 0 inside the
+/// capacity 5, unique): P_n = -10, u_y = -10 / (L E_n) = -0.01 whatever the opening was,
+/// P_t = 0, u_x = T / k_x.
+#[rstest]
+#[case::stick(2.0)]
+#[case::slip(16.0)]
+fn friction_unload_to_zero_normal_force_then_repress(#[case] t: f64) {
+    let kx = 1.0e3;
+    let c = ground_contact(1.0, 1.0e3, 1.0e3, 0.5, 0.0);
+    let m = model(2, vec![spring(0, kx), c.point(0)], vec![0.0, 0.0], vec![]);
+    let mut an = Analysis::new(m).unwrap();
+    step_to_load(&mut an, 1.0, t, -10.0);
+    assert!(close(friction_state(&an).1, -10.0, 10.0));
+    step_to_load(&mut an, 2.0, t, 0.0);
+    let (pt, pn, slip, open) = friction_state(&an);
+    assert!(pn.abs() <= TOL * 10.0, "unloaded P_n = {pn}");
+    assert!(pt.abs() <= TOL * 10.0, "unloaded P_t = {pt}");
+    assert!(close(an.u[0], t / kx, 0.01), "unloaded u_x = {}", an.u[0]);
+    assert!(close(slip, t / kx, 0.01), "unloaded slip {slip}");
+    assert!(
+        open >= -TOL * 0.01 && close(an.u[1], open, 0.01),
+        "u_y {} opening {open}",
+        an.u[1]
+    );
+    step_to_load(&mut an, 4.0, t, -10.0);
+    let (pt, pn, _, open) = friction_state(&an);
+    assert!(close(pn, -10.0, 10.0), "re-press P_n = {pn}");
+    assert!(close(an.u[1], -0.01, 0.01), "re-press u_y = {}", an.u[1]);
+    assert!(open.abs() <= TOL * 0.01, "re-press opening {open}");
+    assert!(pt.abs() <= TOL * 10.0, "re-press P_t = {pt}");
+    assert!(close(an.u[0], t / kx, 0.01), "re-press u_x = {}", an.u[0]);
+}
+
+/// Interference: frictionless ground contact (L = 2, E_n = 1e3: L E_n = 2e3) with clearance
+/// a0 = -delta, delta = 3e-3, a spring k = 1e3 in y, x fixed, vertical load F. Code convention
+/// (src/contact.rs, formulation.md): e_n = u_y + a0, P_n = L E_n (e_n - opening), compression
+/// negative, F_int,y = P_n; the prestress P_n(0) = L E_n a0 = -6 is in F_int(0).
+/// Closed: k u_y + L E_n (u_y - delta) = F, so
+///   u_y = (L E_n delta + F) / (k + L E_n),   P_n = L E_n (u_y - delta) = (L E_n F - k L E_n delta) / (k + L E_n).
+/// F = 0: u_y = +6 / 3e3 = +2e-3 (pushed out, up along n), P_n = -k L E_n delta / (k + L E_n)
+/// = -2: the brief's formulas with these signs (P_n negative = compression, as the code).
+/// F = -10: u_y = -4 / 3e3, P_n = (-2e4 - 6e3) / 3e3 = -26 / 3. Opening 0 in both; the spring
+/// and the contact balance F: k u_y + P_n = F.
+#[rstest]
+#[case::unloaded(0.0, 2.0e-3, -2.0)]
+#[case::pressed(-10.0, -4.0 / 3.0e3, -26.0 / 3.0)]
+fn interference_pushes_the_node_out(#[case] f: f64, #[case] uy: f64, #[case] pn: f64) {
+    let (k, len, en, delta) = (1.0e3, 2.0, 1.0e3, 3.0e-3);
+    let c = ground_contact(len, en, 1.0e3, 0.0, -delta);
+    let p0 = c.point(0);
+    assert!(
+        close(p0.stress[1], -len * en * delta, 10.0),
+        "prestress {}",
+        p0.stress[1]
+    );
+    let m = model(2, vec![spring(1, k), p0], vec![0.0, f], vec![(0, 0.0)]);
+    let mut an = Analysis::new(m).unwrap();
+    step_ok(&mut an, 1.0);
+    let p = contact(&an);
+    assert!(
+        close(an.u[1], uy, 0.01),
+        "u_y = {} (expected {uy})",
+        an.u[1]
+    );
+    assert!(
+        close(p.stress[1], pn, 10.0),
+        "P_n = {} (expected {pn})",
+        p.stress[1]
+    );
+    let opening = p.law.as_ref().unwrap().accumulated[0];
+    assert!(opening.abs() <= TOL * 0.01, "opening {opening}");
+    assert!(close(k * an.u[1] + p.stress[1], f, 10.0));
+}
+
+/// Interference that opens and closes again (same model, delta = 3e-3): unloaded
+/// (u_y = 2e-3, P_n = -2, previous test), pulled by F = +10: the spring alone would put the node
+/// at 10 / k = 0.01 > delta, so the contact opens: u_y = 0.01, P_n = 0, opening (total)
+/// = e_n = u_y - delta = 7e-3. Unloaded again: it must close and give the first state back
+/// (u_y = 2e-3, P_n = -2, opening 0), not an open or a doubled-force state.
+#[test]
+fn interference_opens_and_closes_again() {
+    let (k, delta) = (1.0e3, 3.0e-3);
+    let c = ground_contact(2.0, 1.0e3, 1.0e3, 0.0, -delta);
+    let m = model(
+        2,
+        vec![spring(1, k), c.point(0)],
+        vec![0.0, 0.0],
+        vec![(0, 0.0)],
+    );
+    let mut an = Analysis::new(m).unwrap();
+    let state = |an: &Analysis| {
+        let p = contact(an);
+        (an.u[1], p.stress[1], p.law.as_ref().unwrap().accumulated[0])
+    };
+    step_to_load(&mut an, 1.0, 0.0, 0.0);
+    let (uy, pn, open) = state(&an);
+    assert!(close(uy, 2.0e-3, 0.01) && close(pn, -2.0, 10.0) && open.abs() <= TOL * 0.01);
+    step_to_load(&mut an, 2.0, 0.0, 10.0);
+    let (uy, pn, open) = state(&an);
+    assert!(close(uy, 0.01, 0.01), "pulled u_y = {uy}");
+    assert!(pn.abs() <= TOL * 10.0, "pulled P_n = {pn}");
+    assert!(close(open, 0.01 - delta, 0.01), "pulled opening {open}");
+    step_to_load(&mut an, 4.0, 0.0, 0.0);
+    let (uy, pn, open) = state(&an);
+    assert!(close(uy, 2.0e-3, 0.01), "re-closed u_y = {uy}");
+    assert!(close(pn, -2.0, 10.0), "re-closed P_n = {pn}");
+    assert!(open.abs() <= TOL * 0.01, "re-closed opening {open}");
+}

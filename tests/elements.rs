@@ -152,7 +152,62 @@ fn quadratic_patch_fails_for_t3() {
     assert!(err > 1e-4, "{err}");
 }
 
+/// int over the reference triangle of x^a y^b = a! b! / (a + b + 2)!, by hand for degree <= 3:
+/// 1 -> 1/2; x, y -> 1/6; x^2, y^2 -> 2/24 = 1/12; xy -> 1/24; x^3, y^3 -> 6/120 = 1/20;
+/// x^2 y, x y^2 -> 2/120 = 1/60.
+const MONOMIALS: [(i32, i32, f64); 10] = [
+    (0, 0, 1.0 / 2.0),
+    (1, 0, 1.0 / 6.0),
+    (0, 1, 1.0 / 6.0),
+    (2, 0, 1.0 / 12.0),
+    (1, 1, 1.0 / 24.0),
+    (0, 2, 1.0 / 12.0),
+    (3, 0, 1.0 / 20.0),
+    (2, 1, 1.0 / 60.0),
+    (1, 2, 1.0 / 60.0),
+    (0, 3, 1.0 / 20.0),
+];
+
+/// The rule's sum of w x^a y^b.
+fn quadrature(kind: ElementKind, a: i32, b: i32) -> f64 {
+    kind.gauss_rule()
+        .iter()
+        .map(|&(x, y, w)| w * x.powi(a) * y.powi(b))
+        .sum()
+}
+
+/// The T3 rule (the centroid) is exact to degree 1 and the T6 rule (3 points) to degree 2, on
+/// every monomial x^a y^b of that degree, and neither is exact one degree higher (the degrees
+/// the element code relies on, B^T D B constant for T3 and quadratic for straight T6).
+/// Tolerance: the points and weights (1/3, 1/2; 1/6, 2/3) are rounded to f64 with relative
+/// error eps/2 each, a + b + 1 of them enter a term and a + b + 1 more products round it, and
+/// the n positive terms are summed with n - 1 roundings, so the relative error of the sum is at
+/// most (2 (a + b) + 1 + n) eps/2; allowed: (2 (a + b) + 1 + n) eps times the integral. The
+/// misses one degree up are at least 1e-2 of the integral (centroid on x^2: 1/18 against
+/// 1/12; 3 points on x^3: 11/216 against 1/20).
 #[test]
-fn t6_rule_has_three_points() {
+fn t3_and_t6_rules_are_exact_to_their_degree() {
+    for (kind, degree) in [(ElementKind::T3, 1), (ElementKind::T6, 2)] {
+        let n = kind.gauss_rule().len() as f64;
+        for &(a, b, exact) in &MONOMIALS {
+            let q = quadrature(kind, a, b);
+            let err = (q - exact).abs();
+            if a + b <= degree {
+                let tol = (2.0 * f64::from(a + b) + 1.0 + n) * f64::EPSILON * exact;
+                assert!(
+                    err <= tol,
+                    "{kind:?} on x^{a} y^{b}: {q} vs {exact}, error {err:e} > {tol:e}"
+                );
+            } else if a + b == degree + 1 && (a == 0 || b == 0) {
+                assert!(
+                    err >= 1e-2 * exact,
+                    "{kind:?} on x^{a} y^{b}: exact beyond its degree?"
+                );
+            }
+        }
+    }
+    // Hand values of the misses.
+    assert!((quadrature(ElementKind::T3, 2, 0) - 1.0 / 18.0).abs() <= 8.0 * f64::EPSILON);
+    assert!((quadrature(ElementKind::T6, 3, 0) - 11.0 / 216.0).abs() <= 8.0 * f64::EPSILON);
     assert_eq!(ElementKind::T6.gauss_rule().len(), 3);
 }

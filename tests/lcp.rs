@@ -769,6 +769,81 @@ fn covering_vector_is_used_and_gives_the_same_solution() {
     }
 }
 
+/// The covering vector decides the path (the test above cannot tell d from d = 1: on a
+/// P-matrix every d reaches the same z). M = [[-2, -1, 1], [2, -2, 1], [3, 2, 3]] (not a
+/// P-matrix: M_22 = -2), q = (2, -2, 1), the LCP of `restart_after_ray_of_indefinite_m` in
+/// src/lcp/lemke.rs. By hand: of the 8 complementary bases only J = {1} (and the degenerate
+/// J = {1, 2}, the same point) is feasible, z = (1, 0, 0), w = (0, 0, 4). Lemke's path:
+/// pivot 1, z0 = 2 / d2 enters for w2 (the only negative q). Pivot 2, z2 enters; with w2 = 0,
+/// z0 = (2 + 2 z2) / d2 and w1 = 2 - z2 + d1 z0 = 2 (1 + r) + (2 r - 1) z2, r = d1 / d2, while
+/// w3 = 1 + 2 z2 + d3 z0 grows. So for r >= 1/2 (d = 1 among them) nothing blocks: a ray after
+/// 1 pivot. For r < 1/2, w1 blocks at z2 = 2 (1 + r) / (1 - 2 r) and z1 enters (pivot 3):
+/// z2 = z2(0) (1 - z1) and z0 = z0(0) (1 - z1) reach 0 together at z1 = 1 (w3 later: for
+/// d = (1/4, 1, 1) w3 = 23 - 19 z1, zero at 23/19), and z0 leaves on the tie: Solved in 3
+/// pivots at z = (1, 0, 0), w = (0, 0, 4). If `covering` were ignored (d = 1), every case below
+/// would end on the ray.
+#[rstest]
+#[case::ones(vec![1.0, 1.0, 1.0], None)]
+#[case::ratio_at_the_threshold(vec![1.0, 2.0, 1.0], None)]
+#[case::ratio_above(vec![0.6, 1.0, 5.0], None)]
+#[case::quarter(vec![0.25, 1.0, 1.0], Some(3))]
+#[case::third(vec![1.0, 3.0, 0.1], Some(3))]
+#[case::tiny_d1(vec![1e-3, 1.0, 1.0], Some(3))]
+fn covering_vector_decides_ray_or_solution(#[case] d: Vec<f64>, #[case] solved: Option<usize>) {
+    let lcp = lcp_from_rows(
+        &[
+            r(&[-2.0, -1.0, 1.0]),
+            r(&[2.0, -2.0, 1.0]),
+            r(&[3.0, 2.0, 3.0]),
+        ],
+        &[2.0, -2.0, 1.0],
+    );
+    let s = solve_lemke(
+        &lcp,
+        &LemkeSettings {
+            covering: Some(d.clone()),
+            ..Default::default()
+        },
+    );
+    let Some(pivots) = solved else {
+        assert_eq!(
+            (s.status, s.pivots),
+            (LcpStatus::RayTermination, 1),
+            "d = {d:?}: {s:?}"
+        );
+        return;
+    };
+    assert_eq!(
+        (s.status, s.pivots),
+        (LcpStatus::Solved, pivots),
+        "d = {d:?}: {s:?}"
+    );
+    // Tolerance: three Gauss-Jordan steps on a tableau whose basic values stay below 32
+    // (largest: w3 after pivot 2, 1 + 2 z2 + d3 z0 = 23 for d = (1/4, 1, 1); 17.6 for
+    // (1, 3, 0.1); 11.0 for (1e-3, 1, 1)) and whose M entries are small integers, each step
+    // rounding by about eps of those values: 3 * 32 eps, doubled for the final refinement.
+    let tol = 2.0 * 3.0 * 32.0 * EPS;
+    let (z, w) = ([1.0, 0.0, 0.0], [0.0, 0.0, 4.0]);
+    for i in 0..3 {
+        assert!(
+            (s.z[i] - z[i]).abs() <= tol && (s.w[i] - w[i]).abs() <= tol,
+            "d = {d:?}: z = {:?}, w = {:?}",
+            s.z,
+            s.w
+        );
+    }
+    // The enumeration agrees that this is the only solution.
+    let sols = enumerate(&lcp);
+    assert_eq!(
+        sols.len(),
+        2,
+        "J = {{1}} and the degenerate J = {{1, 2}}: {sols:?}"
+    );
+    assert!(sols
+        .iter()
+        .all(|e| (e.z[0] - 1.0).abs() <= tol && e.z[1].abs() <= tol));
+}
+
 #[test]
 fn non_finite_data_is_a_numerical_breakdown() {
     let lcp = lcp_from_rows(&[r(&[f64::NAN, 1.0]), r(&[1.0, 2.0])], &[-1.0, -1.0]);

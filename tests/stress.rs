@@ -254,12 +254,43 @@ fn hertz_penalty_is_honest_and_converges_to_exact_contact() {
     }
 }
 
+/// Every certified increment passes the independent check (yield against k rebuilt from the
+/// material and the accumulated multipliers, equilibrium), and the check is not passed by
+/// failing: at least `random::MIN_COMPLETED_SHARE` of the cases reach their last increment
+/// certified (measured: 9 of 15; the floor, 1/2, allows 8).
 #[test]
 fn random_models_certify_or_say_why() {
     let (all, bad) = random::run_cases(1, 15);
     assert!(bad.is_empty(), "{bad:?}");
     for c in &all {
         assert!(c.pass, "{c:?}");
+    }
+    let (cases, done) = random::completed(&all);
+    assert_eq!(cases, 15);
+    assert!(
+        done as f64 >= random::MIN_COMPLETED_SHARE * cases as f64,
+        "only {done} of {cases} random cases reached their last increment"
+    );
+    // Certified plastic increments are among the checked ones, so the rebuilt k is exercised
+    // at yield (measured: seeds 2, 5, 6, 7 and 8, perfectly plastic).
+    assert!(all.iter().any(|c| c.ok && c.yielded > 0), "no case yields");
+}
+
+/// The hardening part of the rebuilt k (k = 2 cos(phi) f (c + H sum dl)), on random models
+/// with hardening that yield and complete (seeds from 1-200; measured: 24, 13, 8 and 45
+/// yielded points at their last increments).
+#[test]
+fn random_hardening_models_yield_on_k_from_the_material() {
+    for seed in [16, 22, 30, 44] {
+        let m = random::random_scene(seed).material[0].plastic.unwrap();
+        assert!(m.hardening > 0.0, "seed {seed}");
+        let steps = random::run_case(seed).unwrap();
+        let last = steps.last().unwrap();
+        assert!(last.ok && last.step == last.increments, "{last:?}");
+        assert!(last.yielded > 0, "{last:?}");
+        for c in &steps {
+            assert!(c.pass, "{c:?}");
+        }
     }
 }
 

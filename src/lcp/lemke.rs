@@ -1313,10 +1313,11 @@ mod tests {
         // w = (0, 0); whatever d = 1 does, an indefinite M must not be declared a proof.
         let ind = lcp(&[&[0.0, 1.0], &[1.0, 0.0]], &[-1.0, -1.0]);
         let s = solve_lemke(&ind, &LemkeSettings::default());
-        if s.status == LcpStatus::RayTermination {
-            let (_, rep) = restart_on_ray(&ind, &LemkeSettings::default(), s, 3);
-            assert!(rep.restarts >= 1 && rep.spectrum.is_some_and(|s| !s.is_psd()));
-        }
+        // Any d > 0: the row of max 1/d_i leaves, z_i enters, z0 = 1/d_i stays, w_j grows: a ray.
+        assert_eq!((s.status, s.pivots), (LcpStatus::RayTermination, 1));
+        let (again, rep) = restart_on_ray(&ind, &LemkeSettings::default(), s, 3);
+        assert_eq!((again.status, rep.restarts), (LcpStatus::RayTermination, 3));
+        assert!(rep.spectrum.is_some_and(|s| !s.is_psd()));
     }
 
     /// The structured B^-1 (unit columns implicit) is the inverse of the basis matrix after a

@@ -27,8 +27,9 @@ pub const YIELD_TOL: f64 = 1e-7;
 /// Independent equilibrium tolerance (relative).
 pub const BALANCE_TOL: f64 = 1e-6;
 /// Least share of the built cases that must reach their last increment certified. Measured
-/// (SolverSettings::default()): TBD.
-pub const MIN_COMPLETED_SHARE: f64 = 0.0;
+/// (SolverSettings::default()): 9 of 15 (60 %) for the quick seeds 1-15, 153 of 199 built
+/// (77 %) for seeds 1-200; the quick set may lose one completed case, not two.
+pub const MIN_COMPLETED_SHARE: f64 = 0.5;
 
 /// The yield right-hand sides k of a Mohr-Coulomb point, rebuilt from the material alone
 /// (paper eq. 15 with the polygon of `MohrCoulomb::law`): k_a = 2 cos(phi) f (c + H sum_b dl_b)
@@ -41,7 +42,7 @@ pub fn rebuilt_k(m: &MohrCoulomb, accumulated: &[f64]) -> Vec<f64> {
     };
     let c = 2.0 * m.friction_angle.to_radians().cos() * f;
     let sum: f64 = accumulated.iter().sum();
-    vec![c * (m.cohesion + 0.0 * m.hardening * sum); m.planes]
+    vec![c * (m.cohesion + m.hardening * sum); m.planes]
 }
 
 /// A random scene.
