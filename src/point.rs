@@ -226,8 +226,14 @@ mod tests {
             },
             position: [0.0, 0.0],
         };
-        assert_eq!(point([-1.0, -1.0, 0.0]).out_of_plane_is_intermediate(), Some(false));
-        assert_eq!(point([-1.0, -1.0, 0.6]).out_of_plane_is_intermediate(), Some(true));
+        assert_eq!(
+            point([-1.0, -1.0, 0.0]).out_of_plane_is_intermediate(),
+            Some(false)
+        );
+        assert_eq!(
+            point([-1.0, -1.0, 0.6]).out_of_plane_is_intermediate(),
+            Some(true)
+        );
         let mut no_law = point([-1.0, -1.0, 0.0]);
         no_law.law = None;
         assert_eq!(no_law.out_of_plane_is_intermediate(), None);

@@ -410,13 +410,7 @@ struct Work<'m> {
 
 impl<'m> Work<'m> {
     /// The state of a path from the basis `inv` with basic values `b` and row norms `rownorm`.
-    fn new(
-        m: &'m dyn Columns,
-        d: Vec<f64>,
-        inv: Inverse,
-        b: Vec<f64>,
-        rownorm: Vec<f64>,
-    ) -> Self {
+    fn new(m: &'m dyn Columns, d: Vec<f64>, inv: Inverse, b: Vec<f64>, rownorm: Vec<f64>) -> Self {
         let n = d.len();
         Work {
             n,
@@ -848,9 +842,8 @@ fn complementary_pivots(
 /// continue from.
 fn complementary_or(lcp: LcpView, wk: &Work, status: LcpStatus, pivots: usize) -> LcpSolution {
     let z0_row = wk.inv.basis.iter().position(|&v| v == 2 * wk.n);
-    let z0_is_zero = z0_row.is_some_and(|r| {
-        wk.b[r].abs() <= TIE_TOLERANCE * wk.inv.row_abs_dot(r, lcp.q)
-    });
+    let z0_is_zero =
+        z0_row.is_some_and(|r| wk.b[r].abs() <= TIE_TOLERANCE * wk.inv.row_abs_dot(r, lcp.q));
     let sol = finish(lcp, wk.z(), LcpStatus::Solved, pivots);
     if z0_is_zero && sol.status == LcpStatus::Solved {
         return sol;
@@ -1188,7 +1181,13 @@ mod tests {
     fn a_ray_at_a_complementary_point_is_solved() {
         let p = lcp(&[&[2.0, 0.0], &[1.0, 0.0]], &[-2.0, -1.0]);
         let view = LcpView::from(&p);
-        let mut wk = Work::new(view.m, vec![1.0; 2], Inverse::identity(2), p.q.clone(), vec![1.0; 2]);
+        let mut wk = Work::new(
+            view.m,
+            vec![1.0; 2],
+            Inverse::identity(2),
+            p.q.clone(),
+            vec![1.0; 2],
+        );
         let (z0, z_0, z_1) = (4, 2, 3);
         wk.entering_column(z0);
         assert!(wk.pivot(0, z0, Some(z_0)));

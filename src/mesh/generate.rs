@@ -303,11 +303,7 @@ fn grid_values(axes: [&Axis; 2], names: [&str; 2]) -> Result<[Vec<f64>; 2], Stri
             names[0], names[1], cells[0], cells[1]
         ));
     }
-    let values = |k: usize| {
-        axes[k]
-            .values()
-            .map_err(|e| format!("{}: {e}", names[k]))
-    };
+    let values = |k: usize| axes[k].values().map_err(|e| format!("{}: {e}", names[k]));
     Ok([values(0)?, values(1)?])
 }
 

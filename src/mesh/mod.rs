@@ -120,9 +120,11 @@ impl Mesh {
             // the other).
             let coords = self.coords(e);
             let inverted = crate::element::gauss_points(e.kind, &coords).is_none()
-                || crate::element::ElementKind::error_rule().iter().any(|&(xi, eta, _)| {
-                    crate::element::evaluate(e.kind, &coords, xi, eta).is_none()
-                });
+                || crate::element::ElementKind::error_rule()
+                    .iter()
+                    .any(|&(xi, eta, _)| {
+                        crate::element::evaluate(e.kind, &coords, xi, eta).is_none()
+                    });
             if inverted {
                 return Err(format!(
                     "element {i} (nodes {:?}) is inverted or degenerate: det J <= 0; list its corners counter-clockwise",
