@@ -109,7 +109,12 @@ pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 /// prescribed instead (plastic-multiplier control: the LCP of all 6,912 conditions bordered by
 /// the settlement's column of r and that equation; a diagnostic), Lemke also ends on a ray,
 /// after the same 103 pivots for a prescribed sum of 0.01 to 2 times the last increment's, and
-/// so do 10 covering-vector restarts (for this non-PSD M a ray proves nothing either way).
+/// so do 10 covering-vector restarts (for this non-PSD M a ray proves nothing either way). A
+/// mixed-integer search on the screened LCP of the failing sub-increment (119 conditions,
+/// big-M complementarity, HiGHS through SciPy; a diagnostic outside the suite) found no solution
+/// with z below 1e1 and 1e3 times |q| / median diag M in 300 s each, and above that only a
+/// spurious one on a numerically singular support (cond M_SS 4e16; the exact basic solution of
+/// that support has z down to -6e10): inconclusive, neither a proof nor a counterexample.
 /// Non-associated perfect plasticity with psi < phi can lose the ellipticity of its rate
 /// problem (Rudnicki & Rice 1975), and then a displacement increment need not have a
 /// quasi-static solution at all; finite-element and finite-difference studies of footings on
@@ -119,8 +124,11 @@ pub const RAY_CUTS: usize = 2;
 
 /// Cell scales (of the non-associated mesh, besides [`NONASSOCIATED_CELL_SCALE`]) of the reach
 /// scan: the psi = 0 run at the largest friction angle on each, to show how far each mesh's
-/// curve gets before its ray. Measured outside validate (too slow for it), phi = 30: x0.85
-/// reaches 20.8 x first yield (13.5 s), x1 22.8 x (139 s).
+/// curve gets before its ray. Measured outside validate (too slow for it), phi = 30, with the
+/// current solver: x0.85 reaches 10.4 x first yield (0.6 s), x1 22.75 x (12.0 s, 74,892
+/// pivots); phi = 20 on x1 66.7 x (127 s, 212,773 pivots: the reason the non-associated study
+/// stays on the half-scale mesh). Earlier solver versions gave x0.85 20.8 x: which of the
+/// several solutions of a non-PSD LCP Lemke finds moves the ray.
 const REACH_SCALES: [f64; 4] = [0.25, 0.35, 0.6, 0.71];
 
 /// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,
