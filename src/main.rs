@@ -112,7 +112,7 @@ fn validate(reference: &std::path::Path, reports: &std::path::Path, scenes: &[St
         }
     };
     println!(
-        "{:<18} {:<36} {:<10} {:>14} {:>14} {:>9} {:>9}  status",
+        "{:<19} {:<43} {:<10} {:>14} {:>14} {:>9} {:>9}  status",
         "scene", "quantity", "kind", "reference", "computed", "rel_err", "tol"
     );
     let (mut passed, mut failed) = (0, 0);
@@ -127,7 +127,7 @@ fn validate(reference: &std::path::Path, reports: &std::path::Path, scenes: &[St
                 failed += 1;
             }
             println!(
-                "{:<18} {:<36} {:<10} {:>14} {:>14} {:>9} {:>9}  {}",
+                "{:<19} {:<43} {:<10} {:>14} {:>14} {:>9} {:>9}  {}",
                 c.scene,
                 c.quantity,
                 c.kind.name(),
@@ -176,16 +176,32 @@ fn study(result: Result<(), String>) -> ExitCode {
 }
 
 fn bless(reference: &std::path::Path, id: &str) -> ExitCode {
-    let r = epcontact::validate::run_scene(reference, id);
-    let outcome = match r.outcome {
-        Ok(o) => o,
+    // The scene and its references are checked before the (possibly long) run.
+    match epcontact::validate::scene_ids(reference) {
+        Ok(all) if !all.iter().any(|s| s == id) => {
+            eprintln!(
+                "error: no scene '{id}' in {}; the scenes are: {}",
+                reference.display(),
+                all.join(", ")
+            );
+            return ExitCode::from(EXIT_INPUT);
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(EXIT_INPUT);
+        }
+        Ok(_) => {}
+    }
+    let refs = match References::read(&reference.join(id)) {
+        Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(EXIT_INPUT);
         }
     };
-    let refs = match References::read(&reference.join(id)) {
-        Ok(r) => r,
+    let r = epcontact::validate::run_scene(reference, id);
+    let outcome = match r.outcome {
+        Ok(o) => o,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(EXIT_INPUT);
