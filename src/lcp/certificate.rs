@@ -15,7 +15,9 @@
 //!   (and so the relative values) then depend on which other columns the solve formed; the raw
 //!   values (complementarity, min z, min w, residual) do not.
 //! * `z_scale = max(|z|_inf, |q|_inf / |M|_inf)`: the size of z itself, or, when z = 0, the size of
-//!   z that would be needed to move w by |q|_inf.
+//!   z that would be needed to move w by |q|_inf. One scale for all of z: where z mixes kinds (plastic
+//!   multipliers are dimensionless, contact openings lengths), the relative z values depend on the
+//!   length unit; the raw ones and every w value do not.
 //!
 //! A scale that is exactly 0 (all data zero) is replaced by 1 so that the relative values stay
 //! finite; in that case every raw value is itself 0 for a correct solution.

@@ -31,7 +31,8 @@
 //!   common case this resolves.
 //! * An entry `col_i` only blocks if `col_i > pivot_tolerance * max_k |binv_ik| * |A_e|_1`, i.e. if
 //!   it is clearly larger than the rounding error with which it was computed (an exact zero computed
-//!   as 1e-17 must never be pivoted on). This is scale invariant.
+//!   as 1e-17 must never be pivoted on). This is invariant under a uniform scaling of (M, q) and
+//!   of a column (see [`lexmin`] for the scope).
 //! * After `Solved`, the basic solution is refined (fixed-precision iterative refinement with the
 //!   current inverse against the residual computed from the original M, q), then `w = q + M z` is
 //!   recomputed from the original data and the [`Certificate`] is filled in.
@@ -576,7 +577,9 @@ impl<'m> Work<'m> {
 /// that row: `bs_i + |theta| cs_i` at level 0, with `bs_i = sum_k |binv_ik| |q_k|` (the terms that
 /// make up b_i) and `cs_i = max_k |binv_ik| |A_e|_1` (that of col_i); `max_k |binv_ik| + |theta| cs_i`
 /// at the other levels. Each scale carries the units of row i's basic variable, so the test is
-/// invariant under any scaling of (M, q) or of individual variables. A unit column e_r of B^-1
+/// invariant under a uniform scaling of (M, q) and under rescaling one z_j (column j of M). It
+/// is not under rescaling one condition (row i of M and q_i): max_k |binv_ik| and |A_e|_1 then
+/// mix the units of different rows, and with d = 1 the path itself changes. A unit column e_r of B^-1
 /// (w basic in row r) removes row r if it is a candidate and changes nothing else: the others
 /// tie at theta = 0.
 #[allow(clippy::too_many_arguments)]
