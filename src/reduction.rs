@@ -34,7 +34,8 @@ pub struct ReducedSolution {
     pub problem: Option<Lcp>,
     /// Columns of M that the solve formed (of `dl.len()`; before `problem` forms the rest).
     pub formed_columns: usize,
-    /// |K du - Phi dl - q| / |q| (infinity norms).
+    /// |K du - Phi dl - q| over max(|q|, the increment's force level) (infinity norms,
+    /// [`equilibrium_residual`]).
     pub equilibrium: f64,
 }
 

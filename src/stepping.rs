@@ -83,7 +83,8 @@ pub struct SolverSettings {
     /// condition: measured v / L down to -1.6e-3 on the footing pushed to 8 b in 100
     /// increments (v / G -4.6e-10), -9e-9 on Hertz.
     pub local_feasibility_tolerance: f64,
-    /// Largest equilibrium residual |K du - Phi dl - q| / |q| of a certified increment: far
+    /// Largest equilibrium residual ([`crate::reduction::equilibrium_residual`]) of a certified
+    /// increment: far
     /// above round-off (1e-16 cond(K)), far below any physical effect; beyond it K is too
     /// ill-conditioned (e.g. a penalty stiffness far above the body's) to trust the step.
     pub equilibrium_tolerance: f64,
@@ -137,7 +138,8 @@ pub struct StepRecord {
     pub passes: usize,
     /// Covering-vector restarts tried after rays (summed over the passes).
     pub restarts: usize,
-    /// |K du - Phi dl - q| / |q|.
+    /// |K du - Phi dl - q| over max(|q|, the increment's force level at every dof)
+    /// ([`crate::reduction::equilibrium_residual`]).
     pub equilibrium: f64,
     /// max |min(z, w)| of the LCP, relative (lcp certificate).
     pub complementarity: f64,
