@@ -32,7 +32,7 @@
 //! * An entry `col_i` only blocks if `col_i > pivot_tolerance * max_k |binv_ik| * |A_e|_1`, i.e. if
 //!   it is clearly larger than the rounding error with which it was computed (an exact zero computed
 //!   as 1e-17 must never be pivoted on). This is invariant under a uniform scaling of (M, q) and
-//!   of a column (see [`lexmin`] for the scope).
+//!   of a column (see the ratio test `lexmin` for the scope).
 //! * After `Solved`, the basic solution is refined (fixed-precision iterative refinement with the
 //!   current inverse against the residual computed from the original M, q), then `w = q + M z` is
 //!   recomputed from the original data and the [`Certificate`] is filled in.
