@@ -252,6 +252,8 @@ impl Scene {
             message: e.to_string(),
         };
         let scene: Scene = toml::from_str(text).map_err(parse_error)?;
+        // Parsed twice: deserializing from text keeps the line numbers in the messages of
+        // unknown or mistyped fields; the table gives the paths of non-finite numbers.
         let table: toml::Table = toml::from_str(text).map_err(parse_error)?;
         if let Some((field, x)) = first_non_finite(&toml::Value::Table(table), String::new()) {
             return Err(invalid(

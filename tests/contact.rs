@@ -149,7 +149,7 @@ fn friction_direction_stick_and_slip(#[case] t: f64, #[case] pt: f64, #[case] ux
     );
 }
 
-/// The trap of formulation.md: press (F = -10), lift (F = +10, open by 0.01), come back part of
+/// The total-opening trap: press (F = -10), lift (F = +10, open by 0.01), come back part of
 /// the way (F = +5, still open by 0.005: the force must stay zero, an incremental opening would
 /// grab in mid-air), re-press (F = -10): the state must be the first press's.
 #[test]
@@ -460,7 +460,7 @@ fn friction_unload_to_zero_normal_force_then_repress(#[case] t: f64) {
 
 /// Interference: frictionless ground contact (L = 2, E_n = 1e3: L E_n = 2e3) with clearance
 /// a0 = -delta, delta = 3e-3, a spring k = 1e3 in y, x fixed, vertical load F. Code convention
-/// (src/contact.rs, formulation.md): e_n = u_y + a0, P_n = L E_n (e_n - opening), compression
+/// (src/contact.rs): e_n = u_y + a0, P_n = L E_n (e_n - opening), compression
 /// negative, F_int,y = P_n; the prestress P_n(0) = L E_n a0 = -6 is in F_int(0).
 /// Closed: k u_y + L E_n (u_y - delta) = F, so
 ///   u_y = (L E_n delta + F) / (k + L E_n),   P_n = L E_n (u_y - delta) = (L E_n F - k L E_n delta) / (k + L E_n).

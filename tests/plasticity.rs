@@ -1,6 +1,5 @@
 //! Plasticity at the smallest scale the public API allows, each expected value derived by hand
-//! from the code's own definitions (src/material.rs, src/point.rs; formulation.md "Yield
-//! planes"):
+//! from the code's own definitions (src/material.rs, src/point.rs; Sloan's planes as the paper uses them):
 //!
 //! ```text
 //! plane k (theta_k = 2 pi k / p):  a_k = (cos th + s f, s f - cos th, 2 sin th),  s = sin(phi)
@@ -84,6 +83,14 @@ fn f_inscribed() -> f64 {
     (PI / P as f64).cos()
 }
 
+/// f of a polygon: cos(pi/p) inscribed, 1 circumscribed.
+fn polygon_factor(polygon: Polygon) -> f64 {
+    match polygon {
+        Polygon::Inscribed => f_inscribed(),
+        Polygon::Circumscribed => 1.0,
+    }
+}
+
 fn point(an: &Analysis) -> &Point {
     &an.model.points[0]
 }
@@ -159,7 +166,7 @@ fn assert_hardened(an: &Analysis, kappa: f64) {
 /// 0.991445, c f = 0.991445, f H = 39.657794):
 /// - tau1 = 1.2 > c f: only plane 6 (theta = 90 deg) reaches 2 tau = k_6 (its neighbours at 75
 ///   and 105 deg see 2 sin(75 deg) tau = 1.93 tau < 2 tau = k). From 2 tau1 = 2 c f + 2 f H kappa:
-///   kappa1 = (tau1 - c f) / (f H) = 5.258869e-3. The reviewer's formula is right as written.
+///   kappa1 = (tau1 - c f) / (f H) = 5.258869e-3.
 ///   gxy = tau1 / G + 2 kappa1 = 1.3637738e-2; every k_j = 2 c f + 2 f H kappa1 = 2 tau1.
 /// - unload to 0: s = 0, no multiplier (StepRecord.active = 0, kappa unchanged bit for bit), and
 ///   the plastic strain stays: B u = (0, 0, 2 kappa1) (b_x = cos(90 deg) f = 6e-17: negligible).
@@ -521,11 +528,7 @@ fn mc(phi: f64, psi: f64, polygon: Polygon, hardening: f64) -> MohrCoulomb {
 fn zero_dilatancy_flow_has_no_volume_change() {
     for polygon in [Polygon::Inscribed, Polygon::Circumscribed] {
         let law = mc(30.0, 0.0, polygon, 0.0).law();
-        let f = if polygon == Polygon::Inscribed {
-            f_inscribed()
-        } else {
-            1.0
-        };
+        let f = polygon_factor(polygon);
         for k in 0..P {
             let vol = law.b[(k, 0)] + law.b[(k, 1)];
             assert!(
@@ -540,19 +543,14 @@ fn zero_dilatancy_flow_has_no_volume_change() {
 
 /// psi = 0.5 at phi = 30 deg: tan(psi_a) = 0.5 tan 30 = 1 / (2 sqrt 3), so sin(psi_a) =
 /// x / sqrt(1 + x^2) = 1 / sqrt(13) = 0.2773501, and (b_x + b_y)/2 = f / sqrt(13): 0.2749773
-/// inscribed (f = cos(pi/24), the same factor as the yield planes, as the reviewer said and
-/// formulation.md states), 0.2773501 circumscribed. The deviatoric part of b is a's: b_x - b_y =
+/// inscribed (f = cos(pi/24), the same factor as the yield planes in src/material.rs), 0.2773501 circumscribed. The deviatoric part of b is a's: b_x - b_y =
 /// a_x - a_y = 2 cos th, b_xy = a_xy = 2 sin th. Tolerance 1e-15: the sum (cos th + s f) + (s f -
 /// cos th) rounds twice on numbers <= 1.3 (3e-16), sin(atan(.)) vs 1/sqrt(13) one more ulp.
 #[test]
 fn partial_dilatancy_has_the_reduced_mean_flow() {
     for polygon in [Polygon::Inscribed, Polygon::Circumscribed] {
         let law = mc(30.0, 0.5, polygon, 0.0).law();
-        let f = if polygon == Polygon::Inscribed {
-            f_inscribed()
-        } else {
-            1.0
-        };
+        let f = polygon_factor(polygon);
         let expected = f / 13f64.sqrt();
         for k in 0..P {
             let mean = 0.5 * (law.b[(k, 0)] + law.b[(k, 1)]);
@@ -569,7 +567,7 @@ fn partial_dilatancy_has_the_reduced_mean_flow() {
 }
 
 /// phi = 0: tan(psi_a) = psi tan 0 = 0 = tan(phi), so b = a exactly for every psi (and M stays
-/// symmetric: formulation.md).
+/// symmetric).
 #[test]
 fn tresca_flow_is_associated_for_any_psi() {
     for psi in [0.0, 0.25, 0.5, 1.0] {
@@ -594,11 +592,7 @@ fn hardening_matrix_is_uniform() {
         (40.0, 2.0 * 0.766_044_443_118_978),
     ] {
         for polygon in [Polygon::Inscribed, Polygon::Circumscribed] {
-            let f = if polygon == Polygon::Inscribed {
-                f_inscribed()
-            } else {
-                1.0
-            };
+            let f = polygon_factor(polygon);
             let law = mc(phi, 1.0, polygon, h).law();
             assert_eq!((law.t.nrows(), law.t.ncols()), (P, P));
             let expected = two_cos * f * h;
