@@ -868,6 +868,11 @@ fn certificate_detects_violations() {
     let bad_c = Certificate::compute(&lcp, &z, &w);
     assert_eq!(bad_c.complementarity, 3.0);
     assert!(!bad_c.holds(0.1));
+    // A claimed w that looks complementary does not hide a wrong z: complementarity and
+    // feasibility are those of q + M z = (4, 3); the claim shows as the residual.
+    let claimed = Certificate::compute(&lcp, &z, &[0.0, 0.0]);
+    assert_eq!(claimed.complementarity, 3.0);
+    assert_eq!((claimed.min_w, claimed.residual), (3.0, 4.0));
     // Scale invariance of the relative numbers under (M, q) -> (a M, a q), w -> a w.
     let lcp2 = Lcp {
         m: Mat::from_fn(2, 2, |i, j| 1e6 * lcp.m[(i, j)]),

@@ -1,7 +1,9 @@
 //! A posteriori certificate of an LCP solution, computed from the ORIGINAL data (M, q).
 //!
-//! The certificate never looks at a pivoting tableau: whatever a solver did internally, the numbers
-//! here are what a reader can recompute from `(M, q, z, w)` alone.
+//! The certificate never trusts a pivoting tableau: complementarity and feasibility are those of z
+//! and of w = q + M z recomputed from the original data, and the w a solver claims (for Lemke, its
+//! basis's values) enters only through `residual`, its distance from the recomputed one. Every
+//! number here is what a reader can recompute from `(M, q, z, w)` alone.
 //!
 //! # Scaling
 //! z and w carry different units (for an LCP in plastic multipliers, w is a yield-function value and
@@ -30,13 +32,16 @@ use super::LcpView;
 /// Residuals of a candidate solution (z, w) of the LCP (M, q), from the original M and q.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Certificate {
-    /// max_i |min(z_i, w_i)| in raw (mixed) units: 0 exactly for a complementary solution.
+    /// max_i |min(z_i, w_i)| with w = q + M z, in raw (mixed) units: 0 exactly for a complementary
+    /// solution.
     pub complementarity: f64,
     /// min_i z_i (0 for m = 0).
     pub min_z: f64,
-    /// min_i w_i (0 for m = 0).
+    /// min_i w_i of w = q + M z (0 for m = 0).
     pub min_w: f64,
-    /// max_i |w_i - (q + M z)_i| for the w that was passed in (0 when w was recomputed the same way).
+    /// max_i |w_i - (q + M z)_i| for the w that was passed in: the solver's own w (for Lemke, the
+    /// basic values of its final basis), whose distance from the recomputed w measures the
+    /// rounding accumulated in the pivots.
     pub residual: f64,
     /// The w scale max(|q|_inf, |M|_inf |z|_inf) (see the module documentation).
     pub w_scale: f64,
@@ -97,7 +102,8 @@ pub fn recompute_w<'a>(lcp: impl Into<LcpView<'a>>, z: &[f64]) -> Vec<f64> {
 }
 
 impl Certificate {
-    /// Computes the certificate of (z, w) for the LCP `lcp`, using only the original M and q.
+    /// Computes the certificate of z, and of the solver's claimed w, for the LCP `lcp`, using only
+    /// the original M and q (complementarity and feasibility of z and q + M z; `residual` of w).
     ///
     /// # Panics
     /// If `z` or `w` do not have the length of `lcp.q`, or M is not square of that size.
@@ -126,11 +132,11 @@ impl Certificate {
         let mut min_w = min_z;
         let mut non_finite = false;
         for i in 0..n {
-            let (zi, wi) = (z[i], w[i]);
-            non_finite |= !zi.is_finite() || !wi.is_finite() || !w_exact[i].is_finite();
+            let (zi, wi) = (z[i], w_exact[i]);
+            non_finite |= !zi.is_finite() || !wi.is_finite() || !w[i].is_finite();
             complementarity = complementarity.max(zi.min(wi).abs());
             rel_complementarity = rel_complementarity.max((zi / z_scale).min(wi / w_scale).abs());
-            residual = residual.max((wi - w_exact[i]).abs());
+            residual = residual.max((w[i] - wi).abs());
             min_z = min_z.min(zi);
             min_w = min_w.min(wi);
         }

@@ -509,16 +509,18 @@ impl<'m> Work<'m> {
         ok
     }
 
-    /// Basic values of z (z0 ignored).
-    fn z(&self) -> Vec<f64> {
+    /// The basis's point: the basic values of z and of w, nonbasic ones 0 (z0 ignored).
+    fn point(&self) -> Point {
         let n = self.n;
-        let mut z = vec![0.0; n];
+        let (mut z, mut w) = (vec![0.0; n], vec![0.0; n]);
         for (r, &v) in self.inv.basis.iter().enumerate() {
-            if (n..2 * n).contains(&v) {
+            if v < n {
+                w[v] = self.b[r];
+            } else if v < 2 * n {
                 z[v - n] = self.b[r];
             }
         }
-        z
+        (z, w)
     }
 
     /// Fixed-precision iterative refinement of the basic solution of `A_B x_B = q` (z0 not basic),
@@ -657,9 +659,21 @@ fn lexmin(
     }
     best
 }
-fn finish(lcp: LcpView, z: Vec<f64>, status: LcpStatus, pivots: usize) -> LcpSolution {
+
+/// A basis's (z, w): the basic values, nonbasic ones 0.
+type Point = (Vec<f64>, Vec<f64>);
+
+/// The point of the start basis {w} (B = I): z = 0, w = q.
+fn start_point(q: &[f64]) -> Point {
+    (vec![0.0; q.len()], q.to_vec())
+}
+
+/// The solution for the point a path ended at: w recomputed as q + M z, the certificate of z and
+/// of the basis's own w (its `residual` is how far the basis's w has drifted from q + M z: the
+/// rounding of the pivots, after refinement when solved), `Solved` only if the certificate holds.
+fn finish(lcp: LcpView, (z, w_basis): Point, status: LcpStatus, pivots: usize) -> LcpSolution {
     let w = certificate::recompute_w(lcp, &z);
-    let cert = Certificate::compute(lcp, &z, &w);
+    let cert = Certificate::compute(lcp, &z, &w_basis);
     let status = if status == LcpStatus::Solved && !cert.holds(ACCEPT_TOLERANCE) {
         LcpStatus::NumericalBreakdown
     } else {
@@ -677,7 +691,7 @@ fn finish(lcp: LcpView, z: Vec<f64>, status: LcpStatus, pivots: usize) -> LcpSol
 
 /// [`finish`] for a path that ended with the basis of `wk`, kept in the solution if it is solved.
 fn finish_basis(lcp: LcpView, wk: &mut Work, status: LcpStatus, pivots: usize) -> LcpSolution {
-    let mut sol = finish(lcp, wk.z(), status, pivots);
+    let mut sol = finish(lcp, wk.point(), status, pivots);
     if sol.status == LcpStatus::Solved {
         sol.basis = Some(Basis(std::mem::replace(&mut wk.inv, Inverse::identity(0))));
     }
@@ -726,11 +740,11 @@ pub fn solve_lemke<'a>(lcp: impl Into<LcpView<'a>>, settings: &LemkeSettings) ->
             .filter_map(|j| lcp.m.formed(j))
             .all(|c| c.iter().all(|x| x.is_finite()));
     if !finite {
-        return finish(lcp, vec![0.0; n], LcpStatus::NumericalBreakdown, 0);
+        return finish(lcp, start_point(lcp.q), LcpStatus::NumericalBreakdown, 0);
     }
     // Trivial case (q >= 0): z = 0.
     if lcp.q.iter().all(|&x| x >= 0.0) {
-        let mut sol = finish(lcp, vec![0.0; n], LcpStatus::Solved, 0);
+        let mut sol = finish(lcp, start_point(lcp.q), LcpStatus::Solved, 0);
         if sol.status == LcpStatus::Solved {
             sol.basis = Some(Basis(Inverse::identity(n)));
         }
@@ -744,7 +758,7 @@ pub fn solve_lemke<'a>(lcp: impl Into<LcpView<'a>>, settings: &LemkeSettings) ->
     // Initial pivot (paper eq. 61-62): z0 enters; the leaving row is the lexicographic minimum of
     // (q_i, e_i) / d_i over all rows, which makes z0 = max_i(-q_i / d_i) and every w_i >= 0.
     if limit == 0 {
-        return finish(lcp, vec![0.0; n], LcpStatus::PivotLimit, 0);
+        return finish(lcp, start_point(lcp.q), LcpStatus::PivotLimit, 0);
     }
     // With B = I, (b, col, cs) = (q, d, d) is the test for the column +d of a step that decreases z0
     // from infinity: the same lexicographic rule.
@@ -764,7 +778,7 @@ pub fn solve_lemke<'a>(lcp: impl Into<LcpView<'a>>, settings: &LemkeSettings) ->
     );
     wk.entering_column(z0); // col = -d
     if !wk.pivot(r, z0, Some(complement(n, r))) {
-        return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, 1);
+        return finish(lcp, wk.point(), LcpStatus::NumericalBreakdown, 1);
     }
     complementary_pivots(&mut wk, lcp, settings, limit, r, 1)
 }
@@ -799,7 +813,7 @@ fn complementary_pivots(
             return complementary_or(lcp, wk, LcpStatus::PivotLimit, pivots);
         }
         if wk.col.iter().any(|x| !x.is_finite()) {
-            return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, pivots);
+            return finish(lcp, wk.point(), LcpStatus::NumericalBreakdown, pivots);
         }
         wk.cand.clear();
         for i in 0..n {
@@ -825,7 +839,7 @@ fn complementary_pivots(
         let left = wk.inv.basis[r];
         let next = (left != z0).then(|| complement(n, left));
         if !wk.pivot(r, entering, next) {
-            return finish(lcp, wk.z(), LcpStatus::NumericalBreakdown, pivots + 1);
+            return finish(lcp, wk.point(), LcpStatus::NumericalBreakdown, pivots + 1);
         }
         pivots += 1;
         match next {
@@ -847,7 +861,7 @@ fn complementary_or(lcp: LcpView, wk: &Work, status: LcpStatus, pivots: usize) -
     let z0_row = wk.inv.basis.iter().position(|&v| v == 2 * wk.n);
     let z0_is_zero =
         z0_row.is_some_and(|r| wk.b[r].abs() <= TIE_TOLERANCE * wk.inv.row_abs_dot(r, lcp.q));
-    let sol = finish(lcp, wk.z(), LcpStatus::Solved, pivots);
+    let sol = finish(lcp, wk.point(), LcpStatus::Solved, pivots);
     if z0_is_zero && sol.status == LcpStatus::Solved {
         return sol;
     }
@@ -1093,7 +1107,7 @@ fn from_basis(lcp: LcpView, settings: &LemkeSettings, binv: Inverse) -> Option<L
         return (sol.status == LcpStatus::Solved).then_some(sol);
     }
     if limit == 0 {
-        return Some(finish(lcp, wk.z(), LcpStatus::PivotLimit, 0));
+        return Some(finish(lcp, wk.point(), LcpStatus::PivotLimit, 0));
     }
     // z0 enters with the transformed covering column B^-1 d = 1.
     let z0 = 2 * n;
