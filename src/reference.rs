@@ -163,6 +163,28 @@ impl References {
         })
     }
 
+    /// Checks that every hand-written reference gives its quantity in the unit the benchmark
+    /// computes it in (a reference value in the wrong unit would be compared as if it were right).
+    pub fn check_units(&self, computed: &[Quantity]) -> Result<(), String> {
+        for e in &self.expected.quantity {
+            if let Some(q) = computed
+                .iter()
+                .find(|q| q.name == e.name && q.unit != e.unit)
+            {
+                return Err(format!(
+                    "{}: quantity '{}': unit '{}', but the benchmark computes it in '{}'; \
+                     give the reference in '{}'",
+                    self.dir.join("expected.toml").display(),
+                    e.name,
+                    e.unit,
+                    q.unit,
+                    q.unit
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Compares computed quantities with every reference. A reference whose quantity was not
     /// computed fails (never silently skipped); a computed quantity with no regression value
     /// fails too (run `epcontact bless`).
@@ -353,6 +375,7 @@ mod tests {
             .map(|&(name, value)| Quantity {
                 name: name.into(),
                 value,
+                unit: "1",
             })
             .collect();
         refs.bless(&computed).unwrap();
@@ -361,5 +384,37 @@ mod tests {
         let floors: Vec<f64> = file.quantity.iter().map(|r| r.abs).collect();
         assert_eq!(floors, [1e-12, 0.0, 0.0]);
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A reference in another unit than the benchmark's is an error that names both units; a
+    /// quantity without a hand-written reference needs none.
+    #[test]
+    fn reference_units_must_match() {
+        let refs = References {
+            dir: PathBuf::from("reference/s"),
+            expected: ExpectedFile {
+                quantity: vec![Expected {
+                    name: "force".into(),
+                    unit: "Pa".into(),
+                    kind: Kind::Analytic,
+                    reference: 1.0,
+                    rel: 0.0,
+                    abs: 0.0,
+                    regression_abs: None,
+                    reason: String::new(),
+                    source: String::new(),
+                    requirement: String::new(),
+                }],
+            },
+            regression: RegressionFile::default(),
+        };
+        let q = |name: &str, unit| Quantity {
+            name: name.into(),
+            value: 1.0,
+            unit,
+        };
+        assert!(refs.check_units(&[q("force", "Pa"), q("other", "m")]).is_ok());
+        let e = refs.check_units(&[q("force", "N/m")]).unwrap_err();
+        assert!(e.contains("'force': unit 'Pa'") && e.contains("computes it in 'N/m'"), "{e}");
     }
 }

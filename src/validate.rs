@@ -74,6 +74,9 @@ pub fn run_scene(reference: &Path, id: &str) -> SceneResult {
     };
     match benchmark::run(&scene, &path) {
         Ok(outcome) => {
+            if let Err(e) = refs.check_units(&outcome.quantities) {
+                return failed(scene.title, e);
+            }
             let checks = refs.compare(id, &outcome.quantities);
             SceneResult {
                 id: id.to_string(),

@@ -29,6 +29,7 @@ fn a_perturbed_value_fails_validation() {
         .iter()
         .map(|q| Quantity {
             name: q.name.clone(),
+            unit: q.unit,
             value: if q.name == "top_displacement" {
                 q.value * (1.0 + 1e-6)
             } else {

@@ -288,9 +288,9 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let (rec, nodes, history, mesh, half_load) = penalty_run(scene, path)?;
     let h = contact_spacing(&nodes[0]);
     for (k, (&p, rc)) in loads.iter().zip(&rec).enumerate() {
-        out.quantity(&format!("half_width_{}", name(p)), rc.b);
-        out.quantity(&format!("peak_pressure_{}", name(p)), rc.p0);
-        out.quantity(&format!("total_contact_force_{}", name(p)), rc.total);
+        out.quantity(&format!("half_width_{}", name(p)), rc.b, "m");
+        out.quantity(&format!("peak_pressure_{}", name(p)), rc.p0, "Pa");
+        out.quantity(&format!("total_contact_force_{}", name(p)), rc.total, "N/m");
         let applied = 2.0 * half_load * scene.load.factors[k];
         out.notes.push(format!(
             "P = {p} N/m: b = {:.6e} m (Hertz {:.6e}, error {:+.3} %), outermost node in \
@@ -457,8 +457,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     }
     let o1 = observed_order(&hs, &e1);
     let o2 = observed_order(&hs, &e2);
-    out.quantity("observed_order_half_width_P980", o1);
-    out.quantity("observed_order_half_width_P1960", o2);
+    out.quantity("observed_order_half_width_P980", o1, "1");
+    out.quantity("observed_order_half_width_P1960", o2, "1");
     out.figures.push(FigureOut {
         name: "convergence".into(),
         caption: "Relative error of the second-moment half-width against the contact node \
@@ -493,10 +493,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let mut exact = Vec::new();
     for (k, (nd, reaction)) in exact_run(scene, path)?.into_iter().enumerate() {
         let rc = recover(&nd);
-        out.quantity(&format!("half_width_exact_{}", name(loads[k])), rc.b);
+        out.quantity(&format!("half_width_exact_{}", name(loads[k])), rc.b, "m");
         out.quantity(
             &format!("total_contact_force_exact_{}", name(loads[k])),
             rc.total,
+            "N/m",
         );
         out.notes.push(format!(
             "Exact (Signorini) contact at P = {} N/m: b = {:.6e} m (Hertz error {:+.3} %), \
@@ -551,7 +552,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         &pen.rows.iter().map(|r| 1.0 / r[0]).collect::<Vec<_>>(),
         &pen.rows.iter().map(|r| r[4]).collect::<Vec<_>>(),
     );
-    out.quantity("penalty_order_P980", po);
+    out.quantity("penalty_order_P980", po, "1");
     out.figures.push(FigureOut {
         name: "penalty_study".into(),
         caption: "Relative difference between the penalty half-width and the exact (Signorini) \

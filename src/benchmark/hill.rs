@@ -184,7 +184,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         })
         .fold(f64::INFINITY, f64::min)
         * scene.load.factors[0];
-    out.quantity("elastic_limit_pressure", lam_e * k);
+    out.quantity("elastic_limit_pressure", lam_e * k, "Pa");
 
     let (mesh, model) = scene.build(path).map_err(crate::run::RunError::from)?;
     let mut an = Analysis::new(model).map_err(|e| BenchmarkError::Failed {
@@ -213,9 +213,9 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         curve.push(&[f, rho / a, an.u[2 * ub_node], rec.pivots as f64]);
         if let Some(i) = prm.radius_checks.iter().position(|&c| c == f) {
             let name = ["125", "150", "175"].get(i).copied().unwrap_or("x");
-            out.quantity(&format!("plastic_radius_{name}"), rho);
+            out.quantity(&format!("plastic_radius_{name}"), rho, "m");
             if name == "150" {
-                out.quantity("outer_displacement_150", an.u[2 * ub_node]);
+                out.quantity("outer_displacement_150", an.u[2 * ub_node], "m");
             }
         }
     }
@@ -228,7 +228,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             pivots as f64,
         ]);
     });
-    out.quantity("collapse_pressure", an.factor * k);
+    out.quantity("collapse_pressure", an.factor * k, "Pa");
     out.notes.push(format!(
         "Collapse: the last solved pressure is {:.6} k; the step {:.1e} k beyond it ends as {} \
          (for associated flow Lemke's ray proves that no solution exists). Hill: 2 ln 2 = {:.6} k.",

@@ -115,11 +115,12 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     };
     let ni = node_at(&s.mesh, [exact.a, 0.0]);
     let no = node_at(&s.mesh, [exact.b, 0.0]);
-    out.quantity("u_inner", s.analysis.u[2 * ni]);
-    out.quantity("u_outer", s.analysis.u[2 * no]);
+    out.quantity("u_inner", s.analysis.u[2 * ni], "m");
+    out.quantity("u_outer", s.analysis.u[2 * no], "m");
     out.quantity(
         "l2_error",
         l2_error(&s.mesh, &s.analysis.u, &|x| exact.u(x)),
+        "1",
     );
     out.history = s.analysis.history.clone();
 
@@ -157,7 +158,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             es.push(e);
         }
         let order = observed_order(&hs, &es);
-        out.quantity(&format!("observed_{}", name.replace('-', "_")), order);
+        out.quantity(&format!("observed_{}", name.replace('-', "_")), order, "1");
         chart.series.push(Series {
             label: format!("{label}: observed order {order:.2}"),
             points: table.series(1, 3, Some((0, code as f64))),

@@ -31,6 +31,9 @@ pub struct Quantity {
     pub name: String,
     /// Value in SI units.
     pub value: f64,
+    /// Its SI unit, `1` for a dimensionless value (what the report prints; an `expected.toml`
+    /// entry must give the same).
+    pub unit: &'static str,
 }
 
 /// A numeric table of the report (written as `reports/<scene>/<name>.csv`), rounded to [`DIGITS`].
@@ -112,11 +115,12 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// Records a quantity.
-    pub fn quantity(&mut self, name: &str, value: f64) {
+    /// Records a quantity in its SI unit (`1` for a dimensionless one).
+    pub fn quantity(&mut self, name: &str, value: f64, unit: &'static str) {
         self.quantities.push(Quantity {
             name: name.to_string(),
             value,
+            unit,
         });
     }
 }

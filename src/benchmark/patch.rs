@@ -24,9 +24,9 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         message: e,
     })?;
     let uy: f64 = top.iter().map(|&n| s.analysis.u[2 * n + 1]).sum::<f64>() / top.len() as f64;
-    out.quantity("sigma_yy", mean_syy);
-    out.quantity("max_stress_deviation", dev);
-    out.quantity("top_displacement", uy);
+    out.quantity("sigma_yy", mean_syy, "Pa");
+    out.quantity("max_stress_deviation", dev, "1");
+    out.quantity("top_displacement", uy, "m");
     let exact_u = -p * (1.0 - mat.poisson.powi(2)) * h / mat.young;
     let mut t = Table::new("top_displacement", &["x_m", "uy_m", "uy_exact_m"]);
     let mut nodes: Vec<usize> = top.to_vec();
@@ -103,12 +103,12 @@ pub fn run_contact(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError
     let total_bottom: f64 = bottom.iter().map(|c| c.force).sum();
     let total_top: f64 = top.iter().map(|c| c.force).sum();
     let plate = an.u[2 * nn + 1];
-    out.quantity("sigma_yy", mean_syy);
-    out.quantity("max_stress_deviation", dev);
-    out.quantity("contact_force_ratio_error", ratio_error);
-    out.quantity("total_contact_force", total_bottom);
-    out.quantity("total_contact_force_top", total_top);
-    out.quantity("plate_displacement", plate);
+    out.quantity("sigma_yy", mean_syy, "Pa");
+    out.quantity("max_stress_deviation", dev, "1");
+    out.quantity("contact_force_ratio_error", ratio_error, "1");
+    out.quantity("total_contact_force", total_bottom, "N/m");
+    out.quantity("total_contact_force_top", total_top, "N/m");
+    out.quantity("plate_displacement", plate, "m");
     let mut t = Table::new(
         "contact_forces",
         &[
@@ -249,11 +249,11 @@ pub fn run_contact(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError
         .fold(0.0, f64::max)
         / fscale;
     let pin = pins.iter().fold(0.0f64, |a, v| a.max(v.abs())) / force;
-    out.quantity("pin_reaction", pin);
-    out.quantity("lifted_max_contact_force", lifted);
-    out.quantity("repress_force_difference", repress_force);
-    out.quantity("repress_stress_difference", repress_stress);
-    out.quantity("displacement_control_force_difference", first_vs_force);
+    out.quantity("pin_reaction", pin, "1");
+    out.quantity("lifted_max_contact_force", lifted, "1");
+    out.quantity("repress_force_difference", repress_force, "1");
+    out.quantity("repress_stress_difference", repress_stress, "1");
+    out.quantity("displacement_control_force_difference", first_vs_force, "1");
     out.notes.push(format!(
         "Cycle under displacement control of the plate (factors {schedule:?} of the \
          force-controlled plate displacement): the press reproduces the force-controlled \

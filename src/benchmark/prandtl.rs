@@ -463,7 +463,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             }
         }
         let tag = format!("phi{}", phi as i64);
-        out.quantity(&format!("plateau_rise_{tag}"), plateau_rise(&ins.curve));
+        out.quantity(
+            &format!("plateau_rise_{tag}"),
+            plateau_rise(&ins.curve),
+            "1",
+        );
         for (r, name) in [(&ins, "inscribed"), (&cir, "circumscribed")] {
             let bound = r.yield_points + 2;
             let max = r.history.iter().map(|h| h.pivots).max().unwrap_or(0);
@@ -475,18 +479,21 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             ));
         }
         let mid = 0.5 * (ins.capacity + cir.capacity);
-        out.quantity(&format!("bearing_capacity_factor_{tag}"), mid);
+        out.quantity(&format!("bearing_capacity_factor_{tag}"), mid, "1");
         out.quantity(
             &format!("bearing_capacity_factor_{tag}_inscribed"),
             ins.capacity,
+            "1",
         );
         out.quantity(
             &format!("bearing_capacity_factor_{tag}_circumscribed"),
             cir.capacity,
+            "1",
         );
         out.quantity(
             &format!("nc_bracket_position_{tag}"),
             (nc - ins.capacity) / (cir.capacity - ins.capacity),
+            "1",
         );
         // psi = 0: a capacity only if the run reached the plateau; in any case the ratio to the
         // associated load at the last settlement both runs solved.
@@ -494,15 +501,20 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         if let Some((r, twin)) = &non {
             if r.failure.is_none() {
                 nonv = r.capacity;
-                out.quantity(&format!("bearing_capacity_factor_{tag}_psi0"), r.capacity);
+                out.quantity(
+                    &format!("bearing_capacity_factor_{tag}_psi0"),
+                    r.capacity,
+                    "1",
+                );
             }
             if let Some(&(d, q)) = r.curve.last() {
                 out.quantity(
                     &format!("settlement_over_first_yield_{tag}_psi0"),
                     d * b / r.first_yield,
+                    "1",
                 );
                 if let Some(&(_, qa)) = twin.curve.iter().find(|p| p.0 == d) {
-                    out.quantity(&format!("nonassociated_ratio_{tag}"), q / qa);
+                    out.quantity(&format!("nonassociated_ratio_{tag}"), q / qa, "1");
                 }
             }
         }
@@ -517,6 +529,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         out.quantity(
             &format!("settlement_over_first_yield_{tag}"),
             last / ins.first_yield,
+            "1",
         );
         if phi == 0.0 {
             main_history = ins.history.clone();
@@ -633,7 +646,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             (mid - nc0) / nc0,
         ]);
     }
-    out.quantity("polygon_scaling_deviation_phi0", scaling_deviation);
+    out.quantity("polygon_scaling_deviation_phi0", scaling_deviation, "1");
     if let Some(r) = &tresca {
         let mid = 0.5 * (r.capacity + tresca_circumscribed);
         conv.push(&[1.0, 2.0 * r.mesh.nodes.len() as f64, mid, (mid - nc0) / nc0]);
@@ -664,7 +677,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             }],
         }),
     });
-    out.quantity("observed_order_phi0", order);
+    out.quantity("observed_order_phi0", order, "1");
     out.tables.push(conv);
     out.figures.extend(p_delta_figures);
 
@@ -695,7 +708,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         for &(d, q) in &r.curve {
             lock_table.push(&[k as f64, d, q]);
         }
-        out.quantity(&format!("locking_capacity_{tag}"), r.capacity);
+        out.quantity(&format!("locking_capacity_{tag}"), r.capacity, "1");
         lock_fig.series.push(Series {
             label: format!(
                 "{label}, {} dofs: q_u / c = {:.3}",

@@ -324,11 +324,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         let total: f64 = c.contacts.iter().map(|e| e.2).sum();
         let sliding = c.contacts.iter().filter(|e| e.3).count();
         for (i, e) in c.contacts.iter().enumerate() {
-            out.quantity(&format!("normal_force_{t}_e{}", i + 1), e.2);
+            out.quantity(&format!("normal_force_{t}_e{}", i + 1), e.2, "N/m");
         }
-        out.quantity(&format!("total_normal_force_{t}"), total);
-        out.quantity(&format!("sliding_elements_{t}"), sliding as f64);
-        out.quantity(&format!("u_A_{t}"), c.u_a);
+        out.quantity(&format!("total_normal_force_{t}"), total, "N/m");
+        out.quantity(&format!("sliding_elements_{t}"), sliding as f64, "1");
+        out.quantity(&format!("u_A_{t}"), c.u_a, "m");
         totals.push(total);
         let which: Vec<String> = c
             .contacts
@@ -428,7 +428,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let mut ratios = Vec::new();
     for &psi in &prm.dilatancy {
         let r = ua(0.1, psi) / ua(0.2, psi);
-        out.quantity(&format!("u_A_ratio_mu0.1_over_mu0.2_psi{psi}"), r);
+        out.quantity(&format!("u_A_ratio_mu0.1_over_mu0.2_psi{psi}"), r, "1");
         ratios.push(format!("{r:.2} at psi = {psi}"));
     }
     out.notes.push(
@@ -447,6 +447,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         out.quantity(
             &format!("elastic_stick_ratio_e{}", i + 1),
             (e.1 / e.2).abs(),
+            "1",
         );
     }
     let stick_list: Vec<String> = stick

@@ -70,7 +70,15 @@ pub fn write_scene(
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
     for c in checks {
         let expected = refs.expected.quantity.iter().find(|e| e.name == c.quantity);
-        let unit = expected.map_or("", |e| e.unit.as_str());
+        // The benchmark's unit (`References::check_units` holds it equal to expected.toml's); a
+        // quantity no longer computed has only its expected.toml unit, if any.
+        let unit = outcome
+            .quantities
+            .iter()
+            .find(|q| q.name == c.quantity)
+            .map(|q| q.unit)
+            .or(expected.map(|e| e.unit.as_str()))
+            .unwrap_or("");
         // Where the absolute floor of a physics reference governs (abs > rel |ref|), the error
         // and the tolerance are shown absolute: the floor over a small reference would read as
         // a relative tolerance of hundreds.
