@@ -29,6 +29,7 @@ stress: build
 lint:
 	$(CARGO) fmt --check
 	$(CARGO) clippy --all-targets --profile $(PROFILE) -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps --profile $(PROFILE)
 
 fmt:
 	$(CARGO) fmt

@@ -413,8 +413,13 @@ mod tests {
             value: 1.0,
             unit,
         };
-        assert!(refs.check_units(&[q("force", "Pa"), q("other", "m")]).is_ok());
+        assert!(refs
+            .check_units(&[q("force", "Pa"), q("other", "m")])
+            .is_ok());
         let e = refs.check_units(&[q("force", "N/m")]).unwrap_err();
-        assert!(e.contains("'force': unit 'Pa'") && e.contains("computes it in 'N/m'"), "{e}");
+        assert!(
+            e.contains("'force': unit 'Pa'") && e.contains("computes it in 'N/m'"),
+            "{e}"
+        );
     }
 }

@@ -16,7 +16,7 @@
 //! positive entry (a secondary ray, `RayTermination`).
 //!
 //! # Implementation
-//! * Revised form with an explicit inverse `B^-1` ([`Inverse`]) and `b = B^-1 q`, updated by one
+//! * Revised form with an explicit inverse `B^-1` (`Inverse`) and `b = B^-1 q`, updated by one
 //!   Gauss-Jordan step per pivot (allocating only a new stored column and the list of the columns
 //!   to update). Column c of B^-1 is a
 //!   unit vector while w_c is basic, so only the columns of the nonbasic w's (one per basic z and
@@ -907,7 +907,7 @@ fn or_cold(lcp: LcpView, settings: &LemkeSettings, start: Option<LcpSolution>) -
 /// Lemke's method continued from `prev`, the final basis of a solved LCP whose rows are the rows
 /// `old_rows` of `lcp` with the same entries of M and q: a later screening pass of the same
 /// increment, which added the conditions in the other rows. The start basis is `prev` with w
-/// basic in the new rows ([`Inverse::extended`]: one product instead of the warm start's LU of
+/// basic in the new rows (`Inverse::extended`: one product instead of the warm start's LU of
 /// M_GG); from there the method goes on as [`solve_lemke_warm`] does from its guess. If that
 /// path does not solve within m + 1 pivots (its covering vector B 1 need not be positive, so it
 /// can end on a ray that proves nothing), the warm start from `guess` follows, with its cold fallback; the

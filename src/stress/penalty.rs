@@ -343,7 +343,7 @@ pub struct HertzStep {
     pub record: StepRecord,
     /// Second-moment half-width (m).
     pub b: f64,
-    /// Outermost node with a resolved compressive contact force ([`outermost`], m).
+    /// Outermost node with a resolved compressive contact force (`outermost`, m).
     pub last: f64,
     /// The same with the benchmark's threshold (force > 1e-9 of the largest nodal force, m).
     pub last_benchmark: f64,
