@@ -666,13 +666,13 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
             )
             .map_err(de)?;
 
-        let build = |xa: Axis, ya: Axis, y_area: u32| {
+        let build = |xa: Axis, ya: Axis, y_area: u32, below: i32| {
             ChartBuilder::on(&body)
                 .margin_top(10)
-                .margin_bottom(10)
+                .margin_bottom(10 + below.max(0) as u32)
                 .margin_left(10)
                 .margin_right(35)
-                .x_label_area_size(65)
+                .x_label_area_size(X_LABEL_AREA as u32)
                 .y_label_area_size(y_area)
                 .build_cartesian_2d(xa, ya)
                 .map_err(de)
@@ -682,7 +682,7 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
         let mut dims = (0, 0);
         let mut y_axis = Axis::plain(y0, y1);
         for _ in 0..3 {
-            let probe = build(Axis::plain(x0, x1), Axis::plain(y0, y1), y_area)?;
+            let probe = build(Axis::plain(x0, x1), Axis::plain(y0, y1), y_area, 0)?;
             dims = probe.plotting_area().dim_in_pixel();
             y_axis = fitted_axis(&body, y0, y1, fig.log_y, dims.1, false);
             let need = y_axis.max_label_width(&body, LABEL_SIZE) + 50;
@@ -693,11 +693,17 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
         }
         let x_axis = fitted_axis(&body, x0, x1, fig.log_x, dims.0, true);
         // If the legend covers data in every corner, the y range grows at the top by the
-        // legend's height (once), so that a top corner is free; not for a legend taller than
-        // 0.6 of the plot, which would squeeze the data below 0.4 of it.
+        // legend's height (once), so that a top corner is free. A legend taller than
+        // LEGEND_GROW_MAX of the plot would squeeze the data into the rest: it goes below the
+        // plot instead, in columns, if that box is at most LEGEND_BELOW_MAX high (else the y
+        // range grows, up to a legend of 0.6 of the plot).
         let mut grown = false;
+        let mut below = None;
         let (mut chart, y_axis, pixel_segs, place) = loop {
-            let chart = build(x_axis.clone(), y_axis.clone(), y_area)?;
+            let below_h = below
+                .as_ref()
+                .map_or(0, |b: &LegendPlace| b.h + LEGEND_INSET);
+            let chart = build(x_axis.clone(), y_axis.clone(), y_area, below_h)?;
             let (px, py) = chart.plotting_area().get_pixel_range();
             // Series in pixel coordinates (root area has no offset).
             let pixel_segs: Vec<Vec<Vec<(i32, i32)>>> = segs
@@ -708,15 +714,33 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
                         .collect()
                 })
                 .collect();
-            let place = legend_place(root, &fig.series, &pixel_segs, (px, py.clone()));
+            if let Some(b) = below.take() {
+                // Centred under the plot, below the x axis' labels.
+                let place = LegendPlace {
+                    x: px.start + ((px.end - px.start) - b.w).max(0) / 2,
+                    y: py.end + X_LABEL_AREA + LEGEND_INSET / 2,
+                    ..b
+                };
+                break (chart, y_axis, pixel_segs, Some(place));
+            }
+            let place = legend_place(root, &fig.series, &pixel_segs, (px.clone(), py.clone()));
             let share = place.as_ref().map_or(1.0, |p| {
                 f64::from(p.h + 2 * LEGEND_INSET) / f64::from((py.end - py.start).max(1))
             });
-            if !grown && place.as_ref().is_some_and(|p| p.covered > 0) && share < 0.6 {
-                grown = true;
-                let y_top = y1 + (y1 - y0) * share / (1.0 - share);
-                y_axis = fitted_axis(&body, y0, y_top, fig.log_y, dims.1, false);
-                continue;
+            if !grown && place.as_ref().is_some_and(|p| p.covered > 0) {
+                if share >= LEGEND_GROW_MAX {
+                    below = legend_below(root, &fig.series, px.end - px.start)
+                        .filter(|b| b.h <= LEGEND_BELOW_MAX);
+                    if below.is_some() {
+                        continue;
+                    }
+                }
+                if share < 0.6 {
+                    grown = true;
+                    let y_top = y1 + (y1 - y0) * share / (1.0 - share);
+                    y_axis = fitted_axis(&body, y0, y_top, fig.log_y, dims.1, false);
+                    continue;
+                }
             }
             break (chart, y_axis, pixel_segs, place);
         };
@@ -787,7 +811,21 @@ struct LegendPlace {
     w: i32,
     h: i32,
     covered: usize,
+    /// Entries per column (all of them in one column inside the plot).
+    rows: usize,
+    /// Width of a column.
+    col_w: i32,
 }
+
+/// Height of the x axis' tick labels and description under the plot (pixels).
+const X_LABEL_AREA: i32 = 65;
+
+/// Largest share of the plot height a legend may take by growing the y range (see
+/// [`draw_png`]): a taller one goes below the plot.
+const LEGEND_GROW_MAX: f64 = 0.3;
+
+/// Tallest legend box placed below the plot (pixels: six rows, a quarter of the figure).
+const LEGEND_BELOW_MAX: i32 = 175;
 
 /// Legend rows, line samples, box padding and the box's inset from the plot frame (pixels).
 const LEGEND_ROW: i32 = 26;
@@ -811,14 +849,8 @@ fn legend_place(
     if labels.is_empty() {
         return None;
     }
-    let sample_w = LEGEND_SAMPLE;
-    let max_w = labels
-        .iter()
-        .map(|l| text_width(root, l, LEGEND_SIZE))
-        .max()
-        .unwrap_or(0) as i32;
-    let box_w = (LEGEND_PAD + sample_w + 10 + max_w + LEGEND_PAD).min(px.end - px.start - 20);
-    let box_h = LEGEND_PAD + LEGEND_ROW * labels.len() as i32 + LEGEND_PAD / 2;
+    let box_w = legend_column_width(root, &labels).min(px.end - px.start - 20);
+    let box_h = legend_height(labels.len());
     let inset = LEGEND_INSET;
     let candidates = [
         (px.end - inset - box_w, py.start + inset),
@@ -866,6 +898,49 @@ fn legend_place(
         w: box_w,
         h: box_h,
         covered: covered(&(x, y)),
+        rows: labels.len(),
+        col_w: box_w,
+    })
+}
+
+/// Width of a legend column: sample, gap and the widest label, padded.
+fn legend_column_width(root: &Area, labels: &[&str]) -> i32 {
+    let max_w = labels
+        .iter()
+        .map(|l| text_width(root, l, LEGEND_SIZE))
+        .max()
+        .unwrap_or(0) as i32;
+    LEGEND_PAD + LEGEND_SAMPLE + 10 + max_w + LEGEND_PAD
+}
+
+/// Height of a legend box of `rows` entries.
+fn legend_height(rows: usize) -> i32 {
+    LEGEND_PAD + LEGEND_ROW * rows as i32 + LEGEND_PAD / 2
+}
+
+/// The legend as a box under the plot, in as many columns (at most 3) as fit its width
+/// `plot_w`; its position is set once the plot is laid out. None without labelled series.
+fn legend_below(root: &Area, series: &[Series], plot_w: i32) -> Option<LegendPlace> {
+    let labels: Vec<&str> = series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .map(|s| s.label.as_str())
+        .collect();
+    if labels.is_empty() {
+        return None;
+    }
+    let col_w = legend_column_width(root, &labels);
+    let cols = (plot_w / col_w.max(1)).clamp(1, 3) as usize;
+    let rows = labels.len().div_ceil(cols);
+    let cols = labels.len().div_ceil(rows);
+    Some(LegendPlace {
+        x: 0,
+        y: 0,
+        w: col_w * cols as i32,
+        h: legend_height(rows),
+        covered: 0,
+        rows,
+        col_w,
     })
 }
 
@@ -889,9 +964,10 @@ fn draw_legend(root: &Area, series: &[Series], place: &LegendPlace) -> DResult {
         RGBColor(90, 90, 90).stroke_width(1),
     ))
     .map_err(de)?;
-    for (row, (i, s)) in entries.iter().enumerate() {
-        let cy = by + pad + row_h * row as i32 + row_h / 2 - 2;
-        let x0 = bx + pad;
+    for (k, (i, s)) in entries.iter().enumerate() {
+        let (row, col) = ((k % place.rows) as i32, (k / place.rows) as i32);
+        let cy = by + pad + row_h * row + row_h / 2 - 2;
+        let x0 = bx + col * place.col_w + pad;
         let x1 = x0 + sample_w;
         draw_polyline(root, &[(x0, cy), (x1, cy)], s.style, *i)?;
         let show_marker = matches!(s.style, SeriesStyle::Markers | SeriesStyle::LineMarkers);
