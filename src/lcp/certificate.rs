@@ -2,8 +2,9 @@
 //!
 //! The certificate never trusts a pivoting tableau: complementarity and feasibility are those of z
 //! and of w = q + M z recomputed from the original data, and the w a solver claims (for Lemke, its
-//! basis's values) enters only through `residual`, its distance from the recomputed one. Every
-//! number here is what a reader can recompute from `(M, q, z, w)` alone.
+//! basis's value of q + M z) enters only through `residual`, its distance from the recomputed one.
+//! Every number but `residual` is what a reader can recompute from `(M, q, z)` alone (a solution
+//! returns the recomputed w, not the solver's own).
 //!
 //! # Scaling
 //! z and w carry different units (for an LCP in plastic multipliers, w is a yield-function value and
@@ -39,9 +40,9 @@ pub struct Certificate {
     pub min_z: f64,
     /// min_i w_i of w = q + M z (0 for m = 0).
     pub min_w: f64,
-    /// max_i |w_i - (q + M z)_i| for the w that was passed in: the solver's own w (for Lemke, the
-    /// basic values of its final basis), whose distance from the recomputed w measures the
-    /// rounding accumulated in the pivots.
+    /// max_i |w_i - (q + M z)_i| for the w that was passed in: the solver's own value of q + M z
+    /// (for Lemke, that of its final basis, refined when solved), whose distance from the
+    /// recomputed one measures the rounding accumulated in the pivots.
     pub residual: f64,
     /// The w scale max(|q|_inf, |M|_inf |z|_inf) (see the module documentation).
     pub w_scale: f64,

@@ -509,21 +509,31 @@ impl<'m> Work<'m> {
         ok
     }
 
-    /// The basis's point: the basic values of z and of w, nonbasic ones 0 (z0 ignored).
+    /// The basis's point: the basic values of z, nonbasic ones 0, and the basis's value of
+    /// q + M z, which is w - d z0 (the basic values of w, nonbasic ones 0, less d times a basic
+    /// z0: A_B x_B = q reads w - M z - d z0 = q).
     fn point(&self) -> Point {
         let n = self.n;
         let (mut z, mut w) = (vec![0.0; n], vec![0.0; n]);
+        let mut z0 = 0.0;
         for (r, &v) in self.inv.basis.iter().enumerate() {
             if v < n {
                 w[v] = self.b[r];
             } else if v < 2 * n {
                 z[v - n] = self.b[r];
+            } else {
+                z0 = self.b[r];
+            }
+        }
+        if z0 != 0.0 {
+            for (wi, di) in w.iter_mut().zip(&self.d) {
+                *wi -= di * z0;
             }
         }
         (z, w)
     }
 
-    /// Fixed-precision iterative refinement of the basic solution of `A_B x_B = q` (z0 not basic),
+    /// Fixed-precision iterative refinement of the basic solution of `A_B x_B = q` (z0 basic or not),
     /// with the residual from the original data. Keeps a correction only if it reduces the residual.
     fn refine(&mut self, q: &[f64], sweeps: usize) {
         let n = self.n;
@@ -712,8 +722,10 @@ pub struct Basis(Inverse);
 ///   column does not block (`RayTermination`), the pivot limit is reached (`PivotLimit`), or a
 ///   non-finite value appears / the final certificate fails (`NumericalBreakdown`).
 ///
-/// `w` is always recomputed as `q + M z` from the original data, and the certificate is computed
-/// from it. `pivots` counts basis exchanges including the initial z0 pivot.
+/// `w` is always recomputed as `q + M z` from the original data; the certificate's
+/// complementarity and feasibility are those of z and that w, its `residual` the distance of the
+/// final basis's own value of q + M z from it. `pivots` counts basis exchanges including the
+/// initial z0 pivot.
 ///
 /// # Panics
 /// If M is not square of the size of q, or the covering vector has the wrong length or a
@@ -855,12 +867,15 @@ fn complementary_pivots(
 /// The end of a path that stopped with z0 basic (`status`: a ray or the pivot limit), unless
 /// the point reached is already a solution: z0 basic at 0 (within `TIE_TOLERANCE` of the
 /// rounding scale of its row, as a tie of [`lexmin`]) leaves w = q + M z complementary to z, and
-/// the certificate of [`finish`] must hold too. Such a path is `Solved`, without a basis to
-/// continue from.
-fn complementary_or(lcp: LcpView, wk: &Work, status: LcpStatus, pivots: usize) -> LcpSolution {
+/// the certificate of [`finish`] (after refinement, as for any solved basis) must hold too. Such
+/// a path is `Solved`, without a basis to continue from.
+fn complementary_or(lcp: LcpView, wk: &mut Work, status: LcpStatus, pivots: usize) -> LcpSolution {
     let z0_row = wk.inv.basis.iter().position(|&v| v == 2 * wk.n);
     let z0_is_zero =
         z0_row.is_some_and(|r| wk.b[r].abs() <= TIE_TOLERANCE * wk.inv.row_abs_dot(r, lcp.q));
+    if z0_is_zero {
+        wk.refine(lcp.q, 3);
+    }
     let sol = finish(lcp, wk.point(), LcpStatus::Solved, pivots);
     if z0_is_zero && sol.status == LcpStatus::Solved {
         return sol;
@@ -1215,6 +1230,28 @@ mod tests {
         assert_eq!((s.z.as_slice(), s.pivots), ([1.0, 0.0].as_slice(), 2));
         assert!(s.basis.is_none());
         assert!(s.certificate.holds(1e-15));
+    }
+
+    /// The basis's value of q + M z with z0 basic: after z0 enters (row 0, z0 = 2, w_1 = 1) the
+    /// basis holds z = 0 and w = (0, 1), whose q + M z is w - d z0 = (-2, -1) = q, so the
+    /// certificate's residual is 0, not |d z0| = 2.
+    #[test]
+    fn the_point_of_a_basis_with_z0_is_w_less_d_z0() {
+        let p = lcp(&[&[2.0, 0.0], &[1.0, 0.0]], &[-2.0, -1.0]);
+        let view = LcpView::from(&p);
+        let mut wk = Work::new(
+            view.m,
+            vec![1.0; 2],
+            Inverse::identity(2),
+            p.q.clone(),
+            vec![1.0; 2],
+        );
+        wk.entering_column(4);
+        assert!(wk.pivot(0, 4, None));
+        assert_eq!(wk.b, [2.0, 1.0]);
+        assert_eq!(wk.point(), (vec![0.0; 2], p.q.clone()));
+        let s = finish(view, wk.point(), LcpStatus::RayTermination, 1);
+        assert_eq!(s.certificate.residual, 0.0);
     }
 
     #[test]

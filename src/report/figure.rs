@@ -731,7 +731,10 @@ pub fn draw_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
                 if share >= LEGEND_GROW_MAX {
                     below = legend_below(root, &fig.series, px.end - px.start)
                         .filter(|b| b.h <= LEGEND_BELOW_MAX);
-                    if below.is_some() {
+                    if let Some(b) = &below {
+                        // The ticks for the plot's new height.
+                        let h = dims.1.saturating_sub((b.h + LEGEND_INSET) as u32);
+                        y_axis = fitted_axis(&body, y0, y1, fig.log_y, h, false);
                         continue;
                     }
                 }
@@ -919,7 +922,8 @@ fn legend_height(rows: usize) -> i32 {
 }
 
 /// The legend as a box under the plot, in as many columns (at most 3) as fit its width
-/// `plot_w`; its position is set once the plot is laid out. None without labelled series.
+/// `plot_w`; its position is set once the plot is laid out. None without labelled series or
+/// when one column is wider than the plot.
 fn legend_below(root: &Area, series: &[Series], plot_w: i32) -> Option<LegendPlace> {
     let labels: Vec<&str> = series
         .iter()
@@ -930,7 +934,10 @@ fn legend_below(root: &Area, series: &[Series], plot_w: i32) -> Option<LegendPla
         return None;
     }
     let col_w = legend_column_width(root, &labels);
-    let cols = (plot_w / col_w.max(1)).clamp(1, 3) as usize;
+    if col_w > plot_w {
+        return None;
+    }
+    let cols = (plot_w / col_w).clamp(1, 3) as usize;
     let rows = labels.len().div_ceil(cols);
     let cols = labels.len().div_ceil(rows);
     Some(LegendPlace {
