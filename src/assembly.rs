@@ -1,9 +1,10 @@
 //! The dof map, the stiffness K (assembled once from triplets, factorized once with faer's
-//! sparse Cholesky) and the condition system C, Phi, U, d of one increment (paper eq. 42-46).
+//! sparse Cholesky; a nonsymmetric Newton tangent by its sparse LU) and the condition system C,
+//! Phi, U, d of one increment (paper eq. 42-46).
 
 use crate::point::Point;
 use faer::prelude::*;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
 use nalgebra::DMatrix;
@@ -66,9 +67,18 @@ pub enum StiffnessError {
     /// K is not positive definite on the free dofs: a rigid-body mode is not restrained.
     #[error("the stiffness is not positive definite on the free dofs: the model has an unrestrained rigid-body mode (add supports, or contact elements that carry it) [{0}]")]
     NotPositiveDefinite(String),
+    /// A nonsymmetric matrix ([`Stiffness::assemble_unsymmetric`]) is singular.
+    #[error("the matrix is singular on the free dofs [{0}]")]
+    Singular(String),
     /// No free dofs.
     #[error("the model has no free degrees of freedom")]
     Empty,
+}
+
+/// The factor of K: Cholesky for a symmetric K, LU for a nonsymmetric one.
+enum Factor {
+    Llt(Llt<usize, f64>),
+    Lu(Box<Lu<usize, f64>>),
 }
 
 /// K on the free dofs, with its Cholesky factor (symbolic once, numeric once).
@@ -77,7 +87,33 @@ pub struct Stiffness {
     pub map: DofMap,
     /// K_ff, both triangles stored.
     pub k: SparseColMat<usize, f64>,
-    llt: Llt<usize, f64>,
+    factor: Factor,
+}
+
+/// sum_i ke(i, point_i) over the points' free dofs, both triangles stored (duplicates summed).
+fn assemble_matrix(
+    points: &[Point],
+    map: &DofMap,
+    ke: impl Fn(usize, &Point) -> DMatrix<f64>,
+) -> Result<SparseColMat<usize, f64>, StiffnessError> {
+    if map.nfree == 0 {
+        return Err(StiffnessError::Empty);
+    }
+    let mut trip = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        let ke = ke(i, p);
+        for (a, &ga) in p.dofs.iter().enumerate() {
+            let Some(fa) = map.free[ga] else { continue };
+            for (b, &gb) in p.dofs.iter().enumerate() {
+                if let Some(fb) = map.free[gb] {
+                    trip.push(Triplet::new(fa, fb, ke[(a, b)]));
+                }
+            }
+        }
+    }
+    let n = map.nfree;
+    SparseColMat::try_new_from_triplets(n, n, &trip)
+        .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))
 }
 
 impl Stiffness {
@@ -93,34 +129,44 @@ impl Stiffness {
         map: DofMap,
         ke: impl Fn(usize, &Point) -> DMatrix<f64>,
     ) -> Result<Self, StiffnessError> {
-        if map.nfree == 0 {
-            return Err(StiffnessError::Empty);
-        }
-        let mut trip = Vec::new();
-        for (i, p) in points.iter().enumerate() {
-            let ke = ke(i, p);
-            for (a, &ga) in p.dofs.iter().enumerate() {
-                let Some(fa) = map.free[ga] else { continue };
-                for (b, &gb) in p.dofs.iter().enumerate() {
-                    if let Some(fb) = map.free[gb] {
-                        trip.push(Triplet::new(fa, fb, ke[(a, b)]));
-                    }
-                }
-            }
-        }
-        let n = map.nfree;
-        let k = SparseColMat::try_new_from_triplets(n, n, &trip)
-            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
-        let symbolic = SymbolicLlt::try_new(k.symbolic(), Side::Lower)
-            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
+        let k = assemble_matrix(points, &map, ke)?;
+        let not_pd = |e| StiffnessError::NotPositiveDefinite(format!("{e:?}"));
+        let symbolic = SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(not_pd)?;
         let llt = Llt::try_new_with_symbolic(symbolic, k.as_ref(), Side::Lower)
             .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
-        Ok(Stiffness { map, k, llt })
+        Ok(Stiffness {
+            map,
+            k,
+            factor: Factor::Llt(llt),
+        })
+    }
+
+    /// [`Stiffness::assemble_with`] for per-point matrices that need not be symmetric (the
+    /// consistent tangent of non-associated flow or friction, [`crate::newton`]), factorized
+    /// by faer's sparse LU with partial pivoting.
+    pub fn assemble_unsymmetric(
+        points: &[Point],
+        map: DofMap,
+        ke: impl Fn(usize, &Point) -> DMatrix<f64>,
+    ) -> Result<Self, StiffnessError> {
+        let k = assemble_matrix(points, &map, ke)?;
+        let singular = |e| StiffnessError::Singular(format!("{e:?}"));
+        let symbolic = SymbolicLu::try_new(k.symbolic()).map_err(singular)?;
+        let lu = Lu::try_new_with_symbolic(symbolic, k.as_ref())
+            .map_err(|e| StiffnessError::Singular(format!("{e:?}")))?;
+        Ok(Stiffness {
+            map,
+            k,
+            factor: Factor::Lu(Box::new(lu)),
+        })
     }
 
     /// Solves K X = B in place for a block of right-hand sides (columns of `rhs`).
     pub fn solve_in_place(&self, rhs: &mut Mat<f64>) {
-        self.llt.solve_in_place(rhs.as_mut());
+        match &self.factor {
+            Factor::Llt(f) => f.solve_in_place(rhs.as_mut()),
+            Factor::Lu(f) => f.solve_in_place(rhs.as_mut()),
+        }
     }
 
     /// Solves K x = b for one right-hand side, with one step of iterative refinement
@@ -138,6 +184,17 @@ impl Stiffness {
             *xi += r[(i, 0)];
         }
         x
+    }
+
+    /// Solves K^T x = b (the same as [`Stiffness::solve`] for a symmetric K, without
+    /// refinement): what a condition estimate of a nonsymmetric K needs.
+    pub fn solve_transpose(&self, b: &[f64]) -> Vec<f64> {
+        let mut m = Mat::from_fn(b.len(), 1, |i, _| b[i]);
+        match &self.factor {
+            Factor::Llt(f) => f.solve_in_place(m.as_mut()),
+            Factor::Lu(f) => f.solve_transpose_in_place(m.as_mut()),
+        }
+        (0..b.len()).map(|i| m[(i, 0)]).collect()
     }
 
     /// y = K x on the free dofs.

@@ -22,12 +22,14 @@
 //! ```
 //!
 //! For associated flow (b = a, t symmetric) D_t is symmetric and K_t is factored by the sparse
-//! Cholesky of [`Stiffness`]; non-associated flow (a nonsymmetric tangent), frictional contact
-//! (also non-associated) and exact contacts (U = 0, no return mapping) are refused with a message.
+//! Cholesky of [`Stiffness`]; for non-associated flow and frictional contact (b != a) it is
+//! not, and K_t is factored by faer's sparse LU ([`Stiffness::assemble_unsymmetric`]). Exact
+//! contacts (U = 0, no return mapping) are refused with a message.
 //!
 //! Each increment starts with a predictor from the converged state (its tangent, the prescribed
-//! increment linearized) and every step is scaled by a line search on the slope of the
-//! incremental energy ([`NewtonSettings::line_search`]). [`Analysis::step_newton`] solves the
+//! increment linearized) and every step is scaled by a line search
+//! ([`NewtonSettings::line_search`]): on the slope of the incremental energy for a symmetric
+//! tangent; without one (no energy), backtracking on |R|_2. [`Analysis::step_newton`] solves the
 //! increment it is given (the LCP path's schedule, so both solve the same increments);
 //! [`Analysis::step_newton_cutting`] adds the conventional remedy of a failed increment, retrying
 //! it in ever smaller sub-increments ([`NewtonSettings::cuts`]).
@@ -113,8 +115,7 @@ pub enum NewtonStatus {
     TangentFailure,
     /// A point's return-mapping LCP did not solve.
     ReturnMappingFailure,
-    /// The model has what this Newton does not support (non-associated flow, friction, exact
-    /// contacts).
+    /// The model has what this Newton does not support (exact contacts: no return mapping).
     Unsupported,
 }
 
@@ -252,23 +253,21 @@ struct Iterate {
 impl Analysis {
     /// Why [`Analysis::step_newton`] cannot solve this model, if it cannot.
     fn newton_unsupported(&self) -> Option<String> {
-        if !self.model.exact.is_empty() {
-            return Some(format!(
+        (!self.model.exact.is_empty()).then(|| {
+            format!(
                 "{} exact contacts: U = 0, no return mapping (use penalty contact)",
                 self.model.exact.len()
-            ));
-        }
-        self.model.points.iter().enumerate().find_map(|(i, p)| {
-            let law = p.law.as_ref()?;
-            let tol = 1e-12 * law.a.amax().max(f64::MIN_POSITIVE);
-            let nonassociated = (&law.a - &law.b).amax() > tol;
-            let nonsymmetric = (&law.t - law.t.transpose()).amax() > 1e-12 * law.t.amax();
-            (nonassociated || nonsymmetric).then(|| {
-                format!(
-                    "{}: non-associated flow or friction (b != a) or a nonsymmetric t gives a \
-                     nonsymmetric tangent, which the Cholesky factorization cannot take",
-                    self.describe(i)
-                )
+            )
+        })
+    }
+
+    /// Every law is associated (b = a) with a symmetric t: the consistent tangent is symmetric.
+    fn newton_symmetric(&self) -> bool {
+        self.model.points.iter().all(|p| {
+            p.law.as_ref().is_none_or(|law| {
+                let tol = 1e-12 * law.a.amax().max(f64::MIN_POSITIVE);
+                (&law.a - &law.b).amax() <= tol
+                    && (&law.t - law.t.transpose()).amax() <= 1e-12 * law.t.amax()
             })
         })
     }
@@ -362,17 +361,24 @@ impl Analysis {
         Ok(tangents)
     }
 
-    /// K_t = sum w B^T D_t B on the free dofs, factored (Cholesky).
-    fn newton_factor(&self, tangents: &[Option<DMatrix<f64>>]) -> Result<Stiffness, String> {
-        Stiffness::assemble_with(
-            &self.model.points,
-            self.stiffness.map.clone(),
-            tangent_stiffness(tangents),
-        )
-        .map_err(|e| match e {
+    /// K_t = sum w B^T D_t B on the free dofs, factored: Cholesky when it is `symmetric`,
+    /// else LU.
+    fn newton_factor(
+        &self,
+        tangents: &[Option<DMatrix<f64>>],
+        symmetric: bool,
+    ) -> Result<Stiffness, String> {
+        let (points, map) = (&self.model.points, self.stiffness.map.clone());
+        let k = if symmetric {
+            Stiffness::assemble_with(points, map, tangent_stiffness(tangents))
+        } else {
+            Stiffness::assemble_unsymmetric(points, map, tangent_stiffness(tangents))
+        };
+        k.map_err(|e| match e {
             StiffnessError::NotPositiveDefinite(s) => {
                 format!("the consistent tangent is not positive definite ({s})")
             }
+            StiffnessError::Singular(s) => format!("the consistent tangent is singular ({s})"),
             StiffnessError::Empty => e.to_string(),
         })
     }
@@ -447,6 +453,7 @@ impl Analysis {
             return Err((NewtonStatus::Unsupported, why));
         }
         let free = &self.stiffness.map.free;
+        let symmetric = self.newton_symmetric();
         let du_c = self.prescribed_increment(to);
         let f_ext: Vec<f64> = self.model.load.iter().map(|l| to * l).collect();
         let mut maps: Vec<Option<ReturnMapping>> =
@@ -484,9 +491,13 @@ impl Analysis {
         if du_c.iter().all(|&x| x == 0.0) && rec.residual <= settings.tolerance {
             return Ok((du_c, start.it));
         }
-        let delta = self.newton_factor(&tangents).map_err(tangent)?.solve(&rhs);
+        let delta = self
+            .newton_factor(&tangents, symmetric)
+            .map_err(tangent)?
+            .solve(&rhs);
         rec.iterations = 1;
-        let (mut du, mut cur) = line_search(&du_c, &delta, None, free, settings, &mut |x| {
+        let search = if symmetric { line_search } else { backtracking };
+        let (mut du, mut cur) = search(&du_c, &delta, None, free, settings, &mut |x| {
             evaluate(x, rec)
         })
         .map_err(mapping)?;
@@ -503,11 +514,11 @@ impl Analysis {
             }
             let tangents = self.newton_tangents(&cur.it, false).map_err(tangent)?;
             let delta = self
-                .newton_factor(&tangents)
+                .newton_factor(&tangents, symmetric)
                 .map_err(tangent)?
                 .solve(&cur.residual);
             rec.iterations += 1;
-            (du, cur) = line_search(&du, &delta, Some(&cur), free, settings, &mut |x| {
+            (du, cur) = search(&du, &delta, Some(&cur), free, settings, &mut |x| {
                 evaluate(x, rec)
             })
             .map_err(mapping)?;
@@ -625,6 +636,43 @@ fn line_search(
             }
         }
         last_low = Some(low);
+    }
+    Ok((shifted(alpha), trial))
+}
+
+/// The step from `base` along the Newton direction `delta` where no energy exists
+/// (non-associated flow, friction): base + alpha delta, alpha = 1, 1/2, 1/4, ... until
+/// |R|_2 <= (1 - 1e-4 alpha) |R(base)|_2 (Armijo on |R|_2^2 / 2, for which delta is a descent
+/// direction with the exact tangent), at most `settings.line_search` halvings; after them the
+/// smallest step is kept (the iteration limit then ends a failing increment). `at_base`: the
+/// evaluated base; None for the predictor, whose full step is kept (its base du_c, the
+/// prescribed increment alone, strains the elements next to the prescribed dofs far beyond
+/// the answer, where a non-associated point's return mapping can fail).
+fn backtracking(
+    base: &[f64],
+    delta: &[f64],
+    at_base: Option<&Evaluated>,
+    free: &[Option<usize>],
+    settings: &NewtonSettings,
+    evaluate: &mut dyn FnMut(&[f64]) -> Result<Evaluated, String>,
+) -> Result<(Vec<f64>, Evaluated), String> {
+    let two_norm = |e: &Evaluated| dot(&e.residual, &e.residual).sqrt();
+    let shifted = |alpha: f64| {
+        let mut x = base.to_vec();
+        add_free(&mut x, free, alpha, delta);
+        x
+    };
+    let mut alpha = 1.0;
+    let mut trial = evaluate(&shifted(alpha))?;
+    let Some(r0) = at_base.map(two_norm).filter(|_| settings.line_search > 0) else {
+        return Ok((shifted(alpha), trial));
+    };
+    for _ in 0..settings.line_search {
+        if two_norm(&trial) <= (1.0 - 1e-4 * alpha) * r0 {
+            break;
+        }
+        alpha *= 0.5;
+        trial = evaluate(&shifted(alpha))?;
     }
     Ok((shifted(alpha), trial))
 }
@@ -876,7 +924,7 @@ mod tests {
         r / scale
     }
 
-    /// An estimate of cond(K_t) = |K_t|_1 |K_t^-1|_1 (= cond_inf, K_t is symmetric) of the
+    /// An estimate of cond(K_t) = |K_t|_1 |K_t^-1|_1 (= cond_inf for a symmetric K_t) of the
     /// consistent tangent at the converged state of `an` (the active sets of its last
     /// increment), |K_t^-1|_1 by Hager's estimator (Higham 2002, alg. 15.1: a lower bound,
     /// in practice within a factor 3). Infinite when K_t cannot be factored.
@@ -887,7 +935,8 @@ mod tests {
         let it = an
             .newton_iterate(&mut maps, &zero, &LemkeSettings::default())
             .unwrap();
-        let Ok(k) = an.newton_factor(&an.newton_tangents(&it, true).unwrap()) else {
+        let tangents = an.newton_tangents(&it, true).unwrap();
+        let Ok(k) = an.newton_factor(&tangents, an.newton_symmetric()) else {
             return f64::INFINITY;
         };
         let n = k.map.nfree;
@@ -905,7 +954,7 @@ mod tests {
                 .iter()
                 .map(|&a| if a >= 0.0 { 1.0 } else { -1.0 })
                 .collect();
-            let z = k.solve(&sign);
+            let z = k.solve_transpose(&sign);
             let (j, zj) = z.iter().enumerate().fold((0, 0.0), |(bj, bv), (i, &a)| {
                 if a.abs() > bv {
                     (i, a.abs())
@@ -1040,24 +1089,65 @@ mod tests {
         assert!(stopped);
     }
 
-    /// Non-associated flow (psi = 0 at phi = 30) would need a nonsymmetric tangent: refused
-    /// with a message naming a point, the state untouched, and not retried in sub-increments.
+    /// Non-associated flow (psi = 0 at phi = 30): the consistent tangent is nonsymmetric and
+    /// factored by LU, the corrector's line search backtracks on |R|_2. On the coarse footing
+    /// every increment Newton converges gives the LCP path's state to the agreement bound (the
+    /// same bound as for associated flow: Hager's estimate with K_t^-T for the nonsymmetric
+    /// K_t). Measured: 13 of the 15 increments converge, 4 of them plastic, |du| / |u| at most
+    /// 9.8e-16 against bounds of 9e-11 to 5.7e-10; then an increment fails where the LCP path
+    /// goes on. Fewer converged increments than that fails the test.
     #[test]
-    fn newton_refuses_non_associated_flow() {
+    fn newton_non_associated_footing_matches_the_lcp_path() {
         let path = Path::new("reference/prandtl-footing/scene.toml");
-        let mut scene = level_scene(&Scene::read(path).unwrap(), Study::Footing, 0.15);
+        let mut scene = level_scene(&Scene::read(path).unwrap(), Study::Footing, 0.25);
         if let Some(pl) = scene.material[0].plastic.as_mut() {
             pl.friction_angle = 30.0;
             pl.dilatancy_factor = 0.0;
         }
         let (model, _) = build(&scene, path, Study::Footing).unwrap();
+        let mut lcp = Analysis::new(model.clone()).unwrap();
+        let mut newton = Analysis::new(model).unwrap();
+        assert!(!newton.newton_symmetric());
+        let mut agreement = Agreement::default();
+        let (mut converged, mut plastic) = (0, 0);
+        for &f in &scene.load.factors {
+            let answer = lcp.step(f, &SolverSettings::default());
+            assert!(answer.ok());
+            let rec = newton.step_newton(f, &NewtonSettings::default());
+            if !rec.ok() {
+                break;
+            }
+            converged += 1;
+            plastic += usize::from(answer.active > 0);
+            let bound = agreement.add(&newton, &lcp);
+            let diff: Vec<f64> = lcp.u.iter().zip(&newton.u).map(|(a, b)| a - b).collect();
+            let du = max_abs(&diff) / max_abs(&lcp.u);
+            eprintln!("non-associated footing {f}: |du| / |u| = {du:.1e}, bound {bound:.1e}");
+            assert!(du <= bound, "{f}: {du:e} > {bound:e}");
+        }
+        eprintln!(
+            "non-associated footing: Newton converged {converged} increments, {plastic} plastic"
+        );
+        assert!(converged >= 13 && plastic >= 4, "{converged}, {plastic}");
+    }
+
+    /// Exact contacts have no return mapping: refused with a message, the state untouched,
+    /// and not retried in sub-increments.
+    #[test]
+    fn newton_refuses_exact_contacts() {
+        let path = Path::new("reference/hertz-tubes/scene.toml");
+        let mut scene = Scene::read(path).unwrap();
+        for c in &mut scene.contact {
+            c.exact = true;
+            c.friction = 0.0;
+        }
+        let (model, _) = build(&scene, path, Study::Hertz).unwrap();
         let mut an = Analysis::new(model).unwrap();
-        let rec = an.step_newton(0.001, &NewtonSettings::default());
+        let rec = an.step_newton(1.0, &NewtonSettings::default());
         assert_eq!(rec.status, NewtonStatus::Unsupported);
-        assert!(rec.message.contains("Gauss point"), "{}", rec.message);
+        assert!(rec.message.contains("exact contacts"), "{}", rec.message);
         assert_eq!(an.factor, 0.0);
-        // Cutting cannot help a refused model: no retry, one more record.
-        let (rec, cuts) = an.step_newton_cutting(0.001, &NewtonSettings::default());
+        let (rec, cuts) = an.step_newton_cutting(1.0, &NewtonSettings::default());
         assert_eq!((rec.status, cuts), (NewtonStatus::Unsupported, 0));
         assert_eq!(an.newton_history.len(), 2);
     }

@@ -11,6 +11,8 @@ use super::{params, BenchmarkError, FigureOut, Outcome, Plot, Table};
 use crate::material::Polygon;
 use crate::mesh::generate::Pattern;
 use crate::mesh::Mesh;
+use crate::model::Model;
+use crate::newton::NewtonSettings;
 use crate::point::Origin;
 use crate::report::figure::{Figure, MeshPlot, Series, SeriesStyle};
 use crate::run::RunError;
@@ -65,6 +67,9 @@ pub struct FootingRun {
     /// Increments that were solved only in sub-increments ([`RAY_CUTS`]): (settlement factor,
     /// number of sub-increments).
     pub cut_increments: Vec<(f64, usize)>,
+    /// The conventional Newton method on the same mesh and schedule (only where the benchmark
+    /// asks for it: the non-associated study runs).
+    pub newton: Option<NewtonReach>,
 }
 
 fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<Pattern>) -> Scene {
@@ -146,8 +151,13 @@ const LOCKING: [(Pattern, f64, &str, &str); 3] = [
     (Pattern::Quadratic, 1.0, "T6", "t6"),
 ];
 
-/// Runs one footing variant.
-pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, BenchmarkError> {
+/// A footing scene's mesh and model with the strip prescribed, the strip's nodes and the
+/// cohesion c.
+fn footing_model(
+    scene: &Scene,
+    path: &Path,
+    b: f64,
+) -> Result<(Mesh, Model, Vec<usize>, f64), BenchmarkError> {
     let (mesh, mut model) = scene.build(path).map_err(RunError::from)?;
     let c = scene.material[0].plastic.map_or(f64::NAN, |p| p.cohesion);
     let top = mesh.node_set("top").map_err(|e| BenchmarkError::Failed {
@@ -155,6 +165,53 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
         message: e,
     })?;
     let footing = prescribe_footing(&mesh, &mut model, top, b);
+    Ok((mesh, model, footing, c))
+}
+
+/// q / c of the strip's reactions.
+fn strip_load(an: &Analysis, footing: &[usize], b: f64, c: f64) -> f64 {
+    let r = an.reactions();
+    -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>() / (b * c)
+}
+
+/// How far the conventional Newton method ([`crate::newton`], increment cutting included) takes
+/// a footing run on the same mesh and schedule.
+#[derive(Debug, Clone)]
+pub struct NewtonReach {
+    /// The last settlement / b it converged, and q / c there (0 and 0 if none).
+    pub last: (f64, f64),
+    /// Why it stopped, if it did.
+    pub failure: Option<String>,
+}
+
+/// Runs the scene's schedule with [`Analysis::step_newton_cutting`] until an increment fails.
+pub fn newton_reach(scene: &Scene, path: &Path, b: f64) -> Result<NewtonReach, BenchmarkError> {
+    let (_, model, footing, c) = footing_model(scene, path, b)?;
+    let mut an = Analysis::new(model).map_err(|e| BenchmarkError::Failed {
+        scene: scene.id.clone(),
+        message: e.to_string(),
+    })?;
+    let settings = NewtonSettings::default();
+    let mut last = (0.0, 0.0);
+    for &f in &scene.load.factors {
+        let (rec, _) = an.step_newton_cutting(f, &settings);
+        if !rec.ok() {
+            return Ok(NewtonReach {
+                last,
+                failure: Some(rec.failure()),
+            });
+        }
+        last = (f, strip_load(&an, &footing, b, c));
+    }
+    Ok(NewtonReach {
+        last,
+        failure: None,
+    })
+}
+
+/// Runs one footing variant.
+pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, BenchmarkError> {
+    let (mesh, model, footing, c) = footing_model(scene, path, b)?;
     let settings = SolverSettings {
         ray_cuts: RAY_CUTS,
         ..SolverSettings::default()
@@ -193,10 +250,7 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
             * b
     };
     let mut an = Analysis::new(model).map_err(|e| failed(e.to_string()))?;
-    let load = |an: &Analysis| -> f64 {
-        let r = an.reactions();
-        -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>() / (b * c)
-    };
+    let load = |an: &Analysis| strip_load(an, &footing, b, c);
     let mut curve = Vec::new();
     let mut failure = None;
     let mut cut_increments = Vec::new();
@@ -242,6 +296,7 @@ pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, Benchma
         plastic,
         yield_points,
         cut_increments,
+        newton: None,
     })
 }
 
@@ -399,7 +454,15 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         };
         (1.0 + phi) * cells * cells * cells
     };
-    let mut runs = super::run_longest_first(scenes.len(), cost, |i| footing(&scenes[i], path, b));
+    // The psi = 0 study runs are also solved by the conventional Newton method, for comparison.
+    let with_newton = |i: usize| tasks.get(i).is_some_and(|t| t.2 == 0.0);
+    let mut runs = super::run_longest_first(scenes.len(), cost, |i| {
+        let mut run = footing(&scenes[i], path, b)?;
+        if with_newton(i) {
+            run.newton = Some(newton_reach(&scenes[i], path, b)?);
+        }
+        Ok(run)
+    });
     let reach_runs = runs.split_off(tasks.len() + 2 * CONVERGENCE_SCALES.len() + LOCKING.len());
     let locking_runs = runs.split_off(tasks.len() + 2 * CONVERGENCE_SCALES.len());
     let coarse_runs = runs.split_off(tasks.len());
@@ -506,6 +569,27 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                     r.capacity,
                     "1",
                 );
+            }
+            if let Some(nr) = &r.newton {
+                let reach = nr.last.0 * b / r.first_yield;
+                out.quantity(
+                    &format!("newton_settlement_over_first_yield_{tag}_psi0"),
+                    reach,
+                    "1",
+                );
+                let lcp = r.curve.last().map_or(0.0, |p| p.0) * b / r.first_yield;
+                out.notes.push(format!(
+                    "phi = {phi}, psi = 0, cells x {NONASSOCIATED_CELL_SCALE}: the conventional \
+                     Newton method (return mapping per point, consistent tangent factored by \
+                     sparse LU, line search, up to {} halvings of a failed increment) on the same \
+                     mesh and schedule converges to {reach:.2} x the first-yield settlement \
+                     (q / c = {:.3}){}; the LCP path reaches {lcp:.2} x.",
+                    NewtonSettings::default().cuts,
+                    nr.last.1,
+                    nr.failure
+                        .as_ref()
+                        .map_or(String::new(), |f| format!(", then stops: {f}"))
+                ));
             }
             if let Some(&(d, q)) = r.curve.last() {
                 out.quantity(

@@ -902,10 +902,11 @@ fn write_all(
            frictionless Hertz only; on the phi = 30 footing a wrong PDAS set made the cold \
            fallback end on numerically false rays (why `predictor_iterations` is off by \
            default).\n\
-         - `newton` takes associated flow with symmetric hardening and frictionless penalty \
-           contact only: non-associated flow, friction and exact contacts are refused (their \
-           tangent is nonsymmetric, or there is no return mapping), and a singular tangent is a \
-           failure (no regularization, no fallback to another stiffness): increment cutting is its \
+         - `newton` runs the study's associated footing and frictionless Hertz with the sparse \
+           Cholesky of its symmetric tangent (non-associated flow and friction give a \
+           nonsymmetric one, factored by sparse LU: the footing report compares the two methods \
+           on the psi = 0 runs; exact contacts are refused, having no return mapping), and a \
+           singular tangent is a failure (no regularization, no fallback to another stiffness): increment cutting is its \
            only remedy. Without it (`cuts` = 0, the LCP path's schedule alone) it stopped near \
            collapse on every footing level of the T10 mesh, graded toward the footing edge, and \
            never reached the footing's 0.5 % error.\n\
