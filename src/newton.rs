@@ -591,11 +591,7 @@ fn line_search(
     evaluate: &mut dyn FnMut(&[f64]) -> Result<Evaluated, String>,
 ) -> Result<(Vec<f64>, Evaluated), String> {
     let slope = |e: &Evaluated| -dot(delta, &e.residual);
-    let shifted = |alpha: f64| {
-        let mut x = base.to_vec();
-        add_free(&mut x, free, alpha, delta);
-        x
-    };
+    let shifted = |alpha: f64| along(base, free, alpha, delta);
     let full = shifted(1.0);
     let mut trial = evaluate(&full)?;
     let mut g = slope(&trial);
@@ -657,11 +653,7 @@ fn backtracking(
     evaluate: &mut dyn FnMut(&[f64]) -> Result<Evaluated, String>,
 ) -> Result<(Vec<f64>, Evaluated), String> {
     let two_norm = |e: &Evaluated| dot(&e.residual, &e.residual).sqrt();
-    let shifted = |alpha: f64| {
-        let mut x = base.to_vec();
-        add_free(&mut x, free, alpha, delta);
-        x
-    };
+    let shifted = |alpha: f64| along(base, free, alpha, delta);
     let mut alpha = 1.0;
     let mut trial = evaluate(&shifted(alpha))?;
     let Some(r0) = at_base.map(two_norm).filter(|_| settings.line_search > 0) else {
@@ -686,6 +678,13 @@ fn tangent_stiffness(
             .as_ref()
             .map_or_else(|| p.stiffness(), |d| p.stiffness_with(d))
     }
+}
+
+/// base + alpha x on the free dofs.
+fn along(base: &[f64], free: &[Option<usize>], alpha: f64, x: &[f64]) -> Vec<f64> {
+    let mut u = base.to_vec();
+    add_free(&mut u, free, alpha, x);
+    u
 }
 
 /// u[g] += alpha x[f] over the free dofs g (f their free index).

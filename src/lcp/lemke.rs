@@ -1206,6 +1206,18 @@ mod tests {
         assert!(s.basis.is_some());
     }
 
+    /// The start basis {w} of `p` with d = 1 (unit row norms).
+    fn start_work<'a>(p: &LcpView<'a>) -> Work<'a> {
+        let n = p.q.len();
+        Work::new(
+            p.m,
+            vec![1.0; n],
+            Inverse::identity(n),
+            p.q.to_vec(),
+            vec![1.0; n],
+        )
+    }
+
     /// The path of [`z0_leaves_on_a_tie`] with the other tied row leaving (w1): z0 stays basic
     /// at 0, z_1's column does not block, and the end is reported `Solved` (the point is
     /// complementary), not as a ray, but without a basis to continue from.
@@ -1213,13 +1225,7 @@ mod tests {
     fn a_ray_at_a_complementary_point_is_solved() {
         let p = lcp(&[&[2.0, 0.0], &[1.0, 0.0]], &[-2.0, -1.0]);
         let view = LcpView::from(&p);
-        let mut wk = Work::new(
-            view.m,
-            vec![1.0; 2],
-            Inverse::identity(2),
-            p.q.clone(),
-            vec![1.0; 2],
-        );
+        let mut wk = start_work(&view);
         let (z0, z_0, z_1) = (4, 2, 3);
         wk.entering_column(z0);
         assert!(wk.pivot(0, z0, Some(z_0)));
@@ -1239,13 +1245,7 @@ mod tests {
     fn the_point_of_a_basis_with_z0_is_w_less_d_z0() {
         let p = lcp(&[&[2.0, 0.0], &[1.0, 0.0]], &[-2.0, -1.0]);
         let view = LcpView::from(&p);
-        let mut wk = Work::new(
-            view.m,
-            vec![1.0; 2],
-            Inverse::identity(2),
-            p.q.clone(),
-            vec![1.0; 2],
-        );
+        let mut wk = start_work(&view);
         wk.entering_column(4);
         assert!(wk.pivot(0, 4, None));
         assert_eq!(wk.b, [2.0, 1.0]);

@@ -844,14 +844,7 @@ fn legend_place(
     pixel_segs: &[Vec<Vec<(i32, i32)>>],
     (px, py): (Range<i32>, Range<i32>),
 ) -> Option<LegendPlace> {
-    let labels: Vec<&str> = series
-        .iter()
-        .filter(|s| !s.label.is_empty())
-        .map(|s| s.label.as_str())
-        .collect();
-    if labels.is_empty() {
-        return None;
-    }
+    let labels = legend_labels(series)?;
     let box_w = legend_column_width(root, &labels).min(px.end - px.start - 20);
     let box_h = legend_height(labels.len());
     let inset = LEGEND_INSET;
@@ -906,6 +899,16 @@ fn legend_place(
     })
 }
 
+/// The labels of the labelled series, None if there are none (no legend).
+fn legend_labels(series: &[Series]) -> Option<Vec<&str>> {
+    let labels: Vec<&str> = series
+        .iter()
+        .filter(|s| !s.label.is_empty())
+        .map(|s| s.label.as_str())
+        .collect();
+    (!labels.is_empty()).then_some(labels)
+}
+
 /// Width of a legend column: sample, gap and the widest label, padded.
 fn legend_column_width(root: &Area, labels: &[&str]) -> i32 {
     let max_w = labels
@@ -925,14 +928,7 @@ fn legend_height(rows: usize) -> i32 {
 /// `plot_w`; its position is set once the plot is laid out. None without labelled series or
 /// when one column is wider than the plot.
 fn legend_below(root: &Area, series: &[Series], plot_w: i32) -> Option<LegendPlace> {
-    let labels: Vec<&str> = series
-        .iter()
-        .filter(|s| !s.label.is_empty())
-        .map(|s| s.label.as_str())
-        .collect();
-    if labels.is_empty() {
-        return None;
-    }
+    let labels = legend_labels(series)?;
     let col_w = legend_column_width(root, &labels);
     if col_w > plot_w {
         return None;
