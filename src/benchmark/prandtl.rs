@@ -136,6 +136,14 @@ pub const RAY_CUTS: usize = 2;
 /// several solutions of a non-PSD LCP Lemke finds moves the ray.
 const REACH_SCALES: [f64; 4] = [0.25, 0.35, 0.6, 0.71];
 
+/// Largest cell scale of the reach scan whose psi = 0 run is also solved by the conventional
+/// Newton method (`newton_settlement_over_first_yield` in nonassociated_reach.csv, NaN where it
+/// is not run). Measured: on x0.25 and x0.35 Newton stops at the very increment where Lemke
+/// rays (44.7 and 12.65 x first yield), on the study's x0.5 at 2.70 x against Lemke's 7.19 x;
+/// on x0.6 and x0.71 (outside validate: 2 and 4 to 6 s each, which validate cannot spare) at
+/// 6.01 and 3.75 x against 15.0 and 6.56 x.
+const NEWTON_REACH_MAX_SCALE: f64 = 0.35;
+
 /// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,
 /// is the finest).
 const CONVERGENCE_SCALES: [f64; 2] = [0.5, 0.75];
@@ -454,8 +462,15 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         };
         (1.0 + phi) * cells * cells * cells
     };
-    // The psi = 0 study runs are also solved by the conventional Newton method, for comparison.
-    let with_newton = |i: usize| tasks.get(i).is_some_and(|t| t.2 == 0.0);
+    // The psi = 0 runs of the study and the reach scan's coarser ones are also solved by the
+    // conventional Newton method, for comparison (NEWTON_REACH_MAX_SCALE).
+    let reach_start = tasks.len() + 2 * CONVERGENCE_SCALES.len() + LOCKING.len();
+    let with_newton = |i: usize| {
+        tasks.get(i).is_some_and(|t| t.2 == 0.0)
+            || REACH_SCALES
+                .get(i.wrapping_sub(reach_start))
+                .is_some_and(|&c| c <= NEWTON_REACH_MAX_SCALE)
+    };
     let mut runs = super::run_longest_first(scenes.len(), cost, |i| {
         let mut run = footing(&scenes[i], path, b)?;
         if with_newton(i) {
@@ -463,7 +478,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         }
         Ok(run)
     });
-    let reach_runs = runs.split_off(tasks.len() + 2 * CONVERGENCE_SCALES.len() + LOCKING.len());
+    let reach_runs = runs.split_off(reach_start);
     let locking_runs = runs.split_off(tasks.len() + 2 * CONVERGENCE_SCALES.len());
     let coarse_runs = runs.split_off(tasks.len());
     let mut main_history = Vec::new();
@@ -480,6 +495,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             "settlement_over_first_yield",
             "q_over_c",
             "stopped",
+            "newton_settlement_over_first_yield",
         ],
     );
     let mut runs_iter = runs.into_iter();
@@ -852,19 +868,25 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             .rows
             .iter()
             .map(|r| {
+                let newton = if r[7].is_nan() {
+                    String::new()
+                } else {
+                    format!("; Newton {:.1}", r[7])
+                };
                 format!(
-                    "x {} {:.1} ({})",
+                    "x {} {:.1} ({}{newton})",
                     r[1],
                     r[4],
-                    if r[6] > 0.0 { "ray" } else { "end" }
+                    if r[6] > 0.0 { "ray" } else { "end" },
                 )
             })
             .collect();
         out.notes.push(format!(
             "Reach of the psi = 0 run at phi = {phi_reach} on the non-associated mesh at several \
              cell scales (nonassociated_reach.csv), settlement at its last solved increment \
-             over the first-yield settlement: {}. The point where Lemke meets a ray of the \
-             non-PSD M does not move steadily with the mesh (finer meshes, too slow for \
+             over the first-yield settlement, and where the conventional Newton method with \
+             increment cutting stops on the same mesh and schedule: {}. The point where Lemke \
+             meets a ray of the non-PSD M does not move steadily with the mesh (finer meshes, too slow for \
              validate, are given at REACH_SCALES in src/benchmark/prandtl.rs; what was tried \
              against the ray, cuts, screening off, covering vectors, a semismooth Newton method \
              and plastic-multiplier control, at RAY_CUTS).",
@@ -879,9 +901,14 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
 }
 
 /// One row of the reach scan: (phi, cells, first yield / b, last solved settlement / b, their
-/// ratio, q / c there, 1 if the run stopped on a failed increment).
-fn reach_row(phi: f64, cells: f64, r: &FootingRun, b: f64) -> [f64; 7] {
+/// ratio, q / c there, 1 if the run stopped on a failed increment, Newton's last converged
+/// settlement over the first-yield one, NaN without a Newton run).
+fn reach_row(phi: f64, cells: f64, r: &FootingRun, b: f64) -> [f64; 8] {
     let (d, q) = r.curve.last().copied().unwrap_or((0.0, 0.0));
+    let newton = r
+        .newton
+        .as_ref()
+        .map_or(f64::NAN, |n| n.last.0 * b / r.first_yield);
     [
         phi,
         cells,
@@ -890,5 +917,6 @@ fn reach_row(phi: f64, cells: f64, r: &FootingRun, b: f64) -> [f64; 7] {
         d * b / r.first_yield,
         q,
         if r.failure.is_some() { 1.0 } else { 0.0 },
+        newton,
     ]
 }
