@@ -328,6 +328,22 @@ fn check(
 mod tests {
     use super::*;
 
+    /// An analytic reference with no tolerance and no metadata.
+    fn analytic(name: &str, unit: &str, reference: f64) -> Expected {
+        Expected {
+            name: name.into(),
+            unit: unit.into(),
+            kind: Kind::Analytic,
+            reference,
+            rel: 0.0,
+            abs: 0.0,
+            regression_abs: None,
+            reason: String::new(),
+            source: String::new(),
+            requirement: String::new(),
+        }
+    }
+
     #[test]
     fn tolerance_rule() {
         let c = check("s", "q", Kind::Analytic, 2.0, Some(2.01), 0.01, 0.0);
@@ -348,16 +364,9 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let expected =
             |name: &str, reference: f64, abs: f64, regression_abs: Option<f64>| Expected {
-                name: name.into(),
-                unit: "1".into(),
-                kind: Kind::Analytic,
-                reference,
-                rel: 0.0,
                 abs,
                 regression_abs,
-                reason: String::new(),
-                source: String::new(),
-                requirement: String::new(),
+                ..analytic(name, "1", reference)
             };
         let refs = References {
             dir: dir.clone(),
@@ -393,18 +402,7 @@ mod tests {
         let refs = References {
             dir: PathBuf::from("reference/s"),
             expected: ExpectedFile {
-                quantity: vec![Expected {
-                    name: "force".into(),
-                    unit: "Pa".into(),
-                    kind: Kind::Analytic,
-                    reference: 1.0,
-                    rel: 0.0,
-                    abs: 0.0,
-                    regression_abs: None,
-                    reason: String::new(),
-                    source: String::new(),
-                    requirement: String::new(),
-                }],
+                quantity: vec![analytic("force", "Pa", 1.0)],
             },
             regression: RegressionFile::default(),
         };

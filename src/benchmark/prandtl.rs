@@ -217,6 +217,21 @@ pub fn newton_reach(scene: &Scene, path: &Path, b: f64) -> Result<NewtonReach, B
     })
 }
 
+impl FootingRun {
+    /// The last solved settlement over the first-yield settlement (0 if none was solved), for
+    /// a footing of half-width b.
+    pub fn reach(&self, b: f64) -> f64 {
+        self.curve.last().map_or(0.0, |p| p.0) * b / self.first_yield
+    }
+
+    /// The same for the conventional Newton method's last converged settlement, if it ran.
+    pub fn newton_reach(&self, b: f64) -> Option<f64> {
+        self.newton
+            .as_ref()
+            .map(|n| n.last.0 * b / self.first_yield)
+    }
+}
+
 /// Runs one footing variant.
 pub fn footing(scene: &Scene, path: &Path, b: f64) -> Result<FootingRun, BenchmarkError> {
     let (mesh, model, footing, c) = footing_model(scene, path, b)?;
@@ -586,14 +601,13 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                     "1",
                 );
             }
-            if let Some(nr) = &r.newton {
-                let reach = nr.last.0 * b / r.first_yield;
+            if let (Some(nr), Some(reach)) = (&r.newton, r.newton_reach(b)) {
                 out.quantity(
                     &format!("newton_settlement_over_first_yield_{tag}_psi0"),
                     reach,
                     "1",
                 );
-                let lcp = r.curve.last().map_or(0.0, |p| p.0) * b / r.first_yield;
+                let lcp = r.reach(b);
                 out.notes.push(format!(
                     "phi = {phi}, psi = 0, cells x {NONASSOCIATED_CELL_SCALE}: the conventional \
                      Newton method (return mapping per point, consistent tangent factored by \
@@ -610,7 +624,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             if let Some(&(d, q)) = r.curve.last() {
                 out.quantity(
                     &format!("settlement_over_first_yield_{tag}_psi0"),
-                    d * b / r.first_yield,
+                    r.reach(b),
                     "1",
                 );
                 if let Some(&(_, qa)) = twin.curve.iter().find(|p| p.0 == d) {
@@ -905,16 +919,13 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
 /// settlement over the first-yield one, NaN without a Newton run).
 fn reach_row(phi: f64, cells: f64, r: &FootingRun, b: f64) -> [f64; 8] {
     let (d, q) = r.curve.last().copied().unwrap_or((0.0, 0.0));
-    let newton = r
-        .newton
-        .as_ref()
-        .map_or(f64::NAN, |n| n.last.0 * b / r.first_yield);
+    let newton = r.newton_reach(b).unwrap_or(f64::NAN);
     [
         phi,
         cells,
         r.first_yield / b,
         d,
-        d * b / r.first_yield,
+        r.reach(b),
         q,
         if r.failure.is_some() { 1.0 } else { 0.0 },
         newton,
