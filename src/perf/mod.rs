@@ -24,9 +24,24 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Per-run time budget (s): a run predicted to take longer is skipped. 300 s admits the footing's
-/// level 6 (6,023 dofs) for `fast` and keeps the whole study under 20 minutes.
+/// Per-run time budget (s) of the comparison variants (`paper`, `newton`, `pdas`): a run
+/// predicted to take longer is skipped. 300 s admits the footing's level 6 (6,023 dofs) for
+/// `newton` and keeps their share of the study under 20 minutes.
 pub const BUDGET_S: f64 = 300.0;
+/// Per-run time budget (s) of `fast`, the suite's own path: large enough for the footing's
+/// finest level (24,143 dofs, the issue's "at least 20,000"), which `fast` was predicted to
+/// finish in about 45 minutes (slope 2.5 over its finest three levels up to 6,023 dofs), so that
+/// its growth is measured up to there, not extrapolated. The study then takes about 70 minutes.
+pub const FAST_BUDGET_S: f64 = 3600.0;
+
+/// The per-run time budget of a variant.
+fn budget_s(variant: Variant) -> f64 {
+    if variant == Variant::Fast {
+        FAST_BUDGET_S
+    } else {
+        BUDGET_S
+    }
+}
 /// Memory budget for the paper variant's dense matrices (bytes): M, Lemke's column-major copy of
 /// it and the stored columns of its basis inverse (at most 3 m^2 doubles) plus K^-1 Phi (n m
 /// doubles).
@@ -223,10 +238,11 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
                     }
                 }
                 let default_e = if variant == Variant::Paper { 3.0 } else { 2.0 };
+                let budget = budget_s(variant);
                 if let Some(t) = predict(&prev[vi], nfree, default_e) {
-                    if t > BUDGET_S {
+                    if t > budget {
                         let r = format!(
-                            "predicted {t:.0} s from the coarser levels (> budget {BUDGET_S:.0} s)"
+                            "predicted {t:.0} s from the coarser levels (> budget {budget:.0} s)"
                         );
                         pg.line(&format!("skip {tag}: {r}"));
                         skips.push(skip(r.clone()));
@@ -265,7 +281,7 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
                         k_active = Some(result.history.iter().map(|r| r.active).collect());
                     }
                 }
-                if result.wall > BUDGET_S {
+                if result.wall > budget {
                     stopped[vi] = Some(format!("level {level} took {:.0} s", result.wall));
                 }
                 rows.push(Row {
@@ -279,8 +295,12 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
                 pg.tick(&tag);
             }
             if let Some(k) = k_active {
-                let reps = if nfree < 50_000 { 3 } else { 1 };
-                let limit = runs::physical_limit(&scene, &path, study, &k, reps)?;
+                // Repeated under the same rule as the runs (its solves take as long as a
+                // variant run at the finest footing levels).
+                let mut limit = runs::physical_limit(&scene, &path, study, &k, 1)?;
+                if limit.total() < REPEAT_BELOW_S {
+                    limit = runs::physical_limit(&scene, &path, study, &k, 3)?;
+                }
                 pg.line(&format!(
                     "{} level {level}: physical limit {:.4} s (factorization {:.4} s + solves {:.4} s)",
                     study.id(),
@@ -617,16 +637,18 @@ fn write_all(
            and all increments. Runs under {REPEAT_BELOW_S} s are repeated 3 times and the median \
            is kept; longer runs are timed once. Single-threaded (`faer::Par::Seq`, one run at a \
            time) on a 2-core machine shared with other work: timings are +-30 %.\n\
-         - Per-run budget {BUDGET_S} s: a variant is skipped at a level when the time \
+         - Per-run budget {BUDGET_S} s ({FAST_BUDGET_S} s for `fast`, whose growth the study \
+           measures up to the finest footing level): a variant is skipped at a level when the time \
            extrapolated from its two previous levels (log-log; a stopped run counts with its \
            time up to the failure) exceeds it, or (paper) when its \
            dense matrices (3 m^2 + n m doubles) exceed {:.0} GB; once skipped, every finer level \
            is skipped too. The extrapolation can undershoot: a run that completes over the \
            budget is kept and stops its variant's refinement.\n\
-         - Physical limit of a level: the median time of one `Stiffness::assemble` (assembly, \
+         - Physical limit of a level: the time of one `Stiffness::assemble` (assembly, \
            symbolic and numeric Cholesky), amortized over the increments, plus per increment one \
            block solve of (k + 1) right-hand sides (k = active conditions of that increment in \
-           the `fast` run; +1 for the load vector).\n",
+           the `fast` run; +1 for the load vector); when the whole limit takes under \
+           {REPEAT_BELOW_S} s, each of its times is the median of 3.\n",
         runs_count(rows, Study::Footing),
         levels(Study::Footing, quick),
         levels(Study::Hertz, quick),
@@ -910,35 +932,52 @@ fn write_all(
            only remedy. Without it (`cuts` = 0, the LCP path's schedule alone) it stopped near \
            collapse on every footing level of the T10 mesh, graded toward the footing edge, and \
            never reached the footing's 0.5 % error.\n\
-         - The footing's finest `fast` level has {finest} free dofs, not the issue's 20,000: every \
-           increment's Lemke path has about as many pivots as the plastic zone has active \
-           planes, and each pivot costs O(m s) (m conditions in the LCP, s basic multipliers, \
-           both growing with the plastic zone), so the time grows with about the cube of the \
-           dofs (slopes above) and the next level was predicted over the {BUDGET_S} s budget \
-           (the study's finest footing level, {study_finest} dofs, is in `skipped.csv` for the \
-           variants that did not run it). The same cost keeps `fast` well above the physical limit on the footing, while on \
-           Hertz (a few dozen conditions) it is within a factor 2 of it.\n",
-        finest = rows
-            .iter()
-            .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
-            .filter(|r| r.result.failure.is_none())
-            .map(|r| r.result.dofs)
-            .max()
-            .unwrap_or(0),
-        study_finest = skips
-            .iter()
-            .filter(|k| k.study == Study::Footing)
-            .map(|k| k.dofs)
-            .chain(
-                rows.iter()
-                    .filter(|r| r.study == Study::Footing)
-                    .map(|r| r.result.dofs)
-            )
-            .max()
-            .unwrap_or(0)
+         - {reach} every increment's Lemke path has about as many pivots as the plastic zone \
+           has active planes, and each pivot costs O(m s) (m conditions in the LCP, s basic \
+           multipliers, both growing with the plastic zone), so the time grows with between the \
+           square and the cube of the dofs (slopes above). The same cost keeps `fast` well above \
+           the physical limit on the footing, while on Hertz (a few dozen conditions) it is \
+           within a factor 2 of it. Only a sparse factorization of Lemke's basis (K bordered by \
+           the basic conditions, updated by Schur complements) instead of its dense inverse \
+           would change the O(m s).\n",
+        reach = fast_reach(rows, skips),
     );
     write_atomic(&out.join("README.md"), md.as_bytes()).map_err(io)?;
     Ok(())
+}
+
+/// How far `fast` got on the footing's levels, against the study's finest level (the issue's
+/// at least 20,000 dofs).
+fn fast_reach(rows: &[Row], skips: &[Skip]) -> String {
+    let finest = rows
+        .iter()
+        .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
+        .filter(|r| r.result.failure.is_none())
+        .map(|r| (r.result.dofs, r.result.wall))
+        .max_by_key(|r| r.0);
+    let study_finest = skips
+        .iter()
+        .filter(|k| k.study == Study::Footing)
+        .map(|k| k.dofs)
+        .chain(
+            rows.iter()
+                .filter(|r| r.study == Study::Footing)
+                .map(|r| r.result.dofs),
+        )
+        .max()
+        .unwrap_or(0);
+    match finest {
+        Some((dofs, wall)) if dofs == study_finest => format!(
+            "`fast` finishes the footing's finest level ({dofs} free dofs) in {wall:.0} s (its \
+             budget is {FAST_BUDGET_S} s, the other variants' {BUDGET_S} s), but"
+        ),
+        Some((dofs, _)) => format!(
+            "The footing's finest `fast` level has {dofs} free dofs, not the study's finest \
+             ({study_finest} dofs, in `skipped.csv`), whose predicted time was over the \
+             {FAST_BUDGET_S} s budget:"
+        ),
+        None => "`fast` finished no footing level:".to_string(),
+    }
 }
 
 /// One README line comparing variant `v` with `fast` on a study: the wall times on the levels
