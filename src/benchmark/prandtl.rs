@@ -16,7 +16,7 @@ use crate::newton::NewtonSettings;
 use crate::point::Origin;
 use crate::report::figure::{Figure, MeshPlot, Series, SeriesStyle};
 use crate::run::RunError;
-use crate::scene::{MeshSpec, Scene};
+use crate::scene::{MeshSpec, Scene, SceneError};
 use crate::stepping::{Analysis, SolverSettings, StepRecord};
 use serde::Deserialize;
 use std::path::Path;
@@ -29,9 +29,67 @@ struct Params {
     /// Friction angles of the study (degrees).
     friction_angles: Vec<f64>,
     /// Mesh of the non-associated study (the psi = 0 runs and their associated twins, before
-    /// [`NONASSOCIATED_CELL_SCALE`]); absent: the scene's own. See the scene file for why.
+    /// their cell scale); absent: the scene's own. See the scene file for why.
     #[serde(default)]
     nonassociated_mesh: Option<MeshSpec>,
+    /// The non-associated (psi = 0) runs, each with its associated twin on the same mesh.
+    #[serde(default)]
+    nonassociated: Vec<NonAssociated>,
+}
+
+/// One psi = 0 run of the study (`[[benchmark.nonassociated]]` in scene.toml).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NonAssociated {
+    /// Friction angle (degrees): one of `friction_angles`, above 0 (psi has no effect at 0).
+    friction_angle: f64,
+    /// Cell scale of `nonassociated_mesh` (every segment's cell count times it).
+    cell_scale: f64,
+}
+
+impl Params {
+    /// The cell scale of the psi = 0 run at friction angle phi, if the study has one.
+    fn nonassociated_scale(&self, phi: f64) -> Option<f64> {
+        self.nonassociated
+            .iter()
+            .find(|n| n.friction_angle == phi)
+            .map(|n| n.cell_scale)
+    }
+
+    /// Every psi = 0 run must name a friction angle of the study above 0, once, with a positive
+    /// finite cell scale.
+    fn check(&self, path: &Path) -> Result<(), BenchmarkError> {
+        for (i, n) in self.nonassociated.iter().enumerate() {
+            let problem = if !self.friction_angles.contains(&n.friction_angle) {
+                Some(format!(
+                    "friction_angle = {} is not one of friction_angles {:?}",
+                    n.friction_angle, self.friction_angles
+                ))
+            } else if n.friction_angle <= 0.0 {
+                Some("friction_angle must be above 0 (psi has no effect at phi = 0)".into())
+            } else if !(n.cell_scale.is_finite() && n.cell_scale > 0.0) {
+                Some(format!("cell_scale = {} must be positive", n.cell_scale))
+            } else if self.nonassociated[..i]
+                .iter()
+                .any(|m| m.friction_angle == n.friction_angle)
+            {
+                Some(format!(
+                    "friction_angle = {} appears twice",
+                    n.friction_angle
+                ))
+            } else {
+                None
+            };
+            if let Some(message) = problem {
+                return Err(BenchmarkError::Run(RunError::Scene(SceneError::Invalid {
+                    path: path.to_path_buf(),
+                    field: format!("benchmark.nonassociated[{i}]"),
+                    message,
+                })));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Prandtl's bearing capacity factor N_c(phi), phi in degrees.
@@ -90,12 +148,6 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
     s
 }
 
-/// Cell scale of the non-associated (psi = 0) runs and their associated twins: Lemke needs tens of
-/// thousands of pivots per increment there on the validation mesh (M is not positive
-/// semidefinite; measured: 30,477 pivots and 165 s for one increment at phi = 30), so they run
-/// on the mesh with every cell count halved.
-pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
-
 /// Halvings of an increment whose Lemke path ended on a ray of a non-PSD M (psi = 0):
 /// [`Analysis::step_cutting`] retries it in 2, then 4 sub-increments. Measured on the validation
 /// study: the phi = 20 run's ray at 19.0 x first yield is passed with 2 halves; the phi = 30 ray
@@ -127,22 +179,22 @@ pub const NONASSOCIATED_CELL_SCALE: f64 = 0.5;
 /// & Burd 1997, J. Geotech. Geoenviron. Eng.).
 pub const RAY_CUTS: usize = 2;
 
-/// Cell scales (of the non-associated mesh, besides [`NONASSOCIATED_CELL_SCALE`]) of the reach
-/// scan: the psi = 0 run at the largest friction angle on each, to show how far each mesh's
-/// curve gets before its ray. Measured outside validate (too slow for it), phi = 30, with the
-/// current solver: x0.85 reaches 10.4 x first yield (0.6 s), x1 22.75 x (12.0 s, 74,892
-/// pivots); phi = 20 on x1 66.7 x (127 s, 212,773 pivots: the reason the non-associated study
-/// stays on the half-scale mesh). Earlier solver versions gave x0.85 20.8 x: which of the
+/// Cell scales (of the non-associated mesh) of the reach scan: the psi = 0 run at the largest
+/// friction angle on each (the study's own run gives its scale's row), to show how far each
+/// mesh's curve gets before its ray. Measured outside validate (too slow for it), phi = 30:
+/// x0.85 reaches 10.4 x first yield (0.6 s), x1 22.75 x (9 s, 74,892 pivots: scene.toml says
+/// why the study does not run it). Earlier solver versions gave x0.85 20.8 x: which of the
 /// several solutions of a non-PSD LCP Lemke finds moves the ray.
-const REACH_SCALES: [f64; 4] = [0.25, 0.35, 0.6, 0.71];
+const REACH_SCALES: [f64; 5] = [0.25, 0.35, 0.5, 0.6, 0.71];
 
-/// Largest cell scale of the reach scan whose psi = 0 run is also solved by the conventional
-/// Newton method (`newton_settlement_over_first_yield` in nonassociated_reach.csv, NaN where it
-/// is not run). Measured: on x0.25 and x0.35 Newton stops at the very increment where Lemke
-/// rays (44.7 and 12.65 x first yield), on the study's x0.5 at 2.70 x against Lemke's 7.19 x;
-/// on x0.6 and x0.71 (outside validate: 2 and 4 to 6 s each, which validate cannot spare) at
-/// 6.01 and 3.75 x against 15.0 and 6.56 x.
-const NEWTON_REACH_MAX_SCALE: f64 = 0.35;
+/// Largest cell scale whose psi = 0 runs (the study's and the reach scan's) are also solved by
+/// the conventional Newton method (`newton_settlement_over_first_yield` in
+/// nonassociated_reach.csv, NaN where it is not run). Measured: on x0.25 and x0.35 Newton stops
+/// at the very increment where Lemke rays (44.7 and 12.65 x first yield), on x0.5 at 2.70 x
+/// against Lemke's 7.19 x at phi = 30 and at 12.69 x against 31.72 x at phi = 20. Outside
+/// validate (2 s, 4 to 6 s and 10.4 s, which validate cannot spare): on x0.6, x0.71 and x1 at
+/// 6.01, 3.75 and 4.55 x against 15.0, 6.56 and 22.75 x.
+const NEWTON_MAX_CELL_SCALE: f64 = 0.5;
 
 /// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,
 /// is the finest).
@@ -389,6 +441,7 @@ fn mesh_plot(run: &FootingRun, title: &str) -> MeshPlot {
 /// Runs the footing study.
 pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let prm: Params = params(scene, path)?;
+    prm.check(path)?;
     let b = prm.half_width;
     let mut out = Outcome::default();
     let mut curves = Table::new(
@@ -400,6 +453,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             "settlement_over_b",
             "q_over_c",
             "cell_scale",
+            "mesh",
         ],
     );
     let mut summary = Table::new(
@@ -412,26 +466,28 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             "midpoint",
             "nonassociated_psi0",
             "associated_twin",
+            "nonassociated_cell_scale",
         ],
     );
     let mut p_delta_figures = Vec::new();
     let mut tasks = Vec::new();
     for &phi in &prm.friction_angles {
-        tasks.push((phi, Polygon::Inscribed, 1.0, 1.0));
-        tasks.push((phi, Polygon::Circumscribed, 1.0, 1.0));
-        if phi > 0.0 {
-            tasks.push((phi, Polygon::Inscribed, 0.0, NONASSOCIATED_CELL_SCALE));
-            tasks.push((phi, Polygon::Inscribed, 1.0, NONASSOCIATED_CELL_SCALE));
+        tasks.push((phi, Polygon::Inscribed, 1.0, None));
+        tasks.push((phi, Polygon::Circumscribed, 1.0, None));
+        if let Some(cells) = prm.nonassociated_scale(phi) {
+            tasks.push((phi, Polygon::Inscribed, 0.0, Some(cells)));
+            tasks.push((phi, Polygon::Inscribed, 1.0, Some(cells)));
         }
     }
     // Every run of the benchmark in one parallel batch (so that the short ones fill the gaps of
     // the long ones): the study runs above, the coarser levels of the convergence study, and the
     // two T3 patterns of the locking comparison.
+    // A study task's cells: None for the validation mesh, Some(scale) for the non-associated one.
     let study_scenes = tasks.iter().map(|&(phi, pol, psi, cells)| {
         let mut v = variant(scene, phi, pol, psi, None);
-        if cells == 1.0 {
+        let Some(cells) = cells else {
             return v;
-        }
+        };
         if let Some(mesh) = &prm.nonassociated_mesh {
             v.mesh = mesh.clone();
         }
@@ -447,44 +503,59 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             cells,
         )
     });
-    let phi_reach = prm.friction_angles.iter().copied().fold(0.0, f64::max);
-    let reach_scenes = REACH_SCALES
+    // The reach scan: at the largest friction angle with a psi = 0 run, on the scales the study
+    // does not run.
+    let phi_reach = prm
+        .nonassociated
         .iter()
+        .map(|n| n.friction_angle)
+        .fold(0.0, f64::max);
+    let reach_scales: Vec<f64> = REACH_SCALES
+        .into_iter()
         .filter(|_| phi_reach > 0.0)
-        .map(|&cells| {
-            let mut v = variant(scene, phi_reach, Polygon::Inscribed, 0.0, None);
-            if let Some(mesh) = &prm.nonassociated_mesh {
-                v.mesh = mesh.clone();
-            }
-            super::refined(&v, cells)
-        });
+        .filter(|&c| prm.nonassociated_scale(phi_reach) != Some(c))
+        .collect();
+    let reach_scenes = reach_scales.iter().map(|&cells| {
+        let mut v = variant(scene, phi_reach, Polygon::Inscribed, 0.0, None);
+        if let Some(mesh) = &prm.nonassociated_mesh {
+            v.mesh = mesh.clone();
+        }
+        super::refined(&v, cells)
+    });
     let scenes: Vec<Scene> = study_scenes
         .chain(coarse_scenes)
         .chain(locking_scenes)
         .chain(reach_scenes)
         .collect();
+    let reach_start = tasks.len() + 2 * CONVERGENCE_SCALES.len() + LOCKING.len();
+    // The cell scale of run i and whether it is a psi = 0 run (of the study or the reach scan).
+    let cells_of = |i: usize| match tasks.get(i) {
+        Some(t) => (t.3.unwrap_or(1.0), t.2 == 0.0),
+        None => match reach_scales.get(i.wrapping_sub(reach_start)) {
+            Some(&c) => (c, true),
+            None => (
+                CONVERGENCE_SCALES
+                    .get((i - tasks.len()) / 2)
+                    .copied()
+                    .unwrap_or(1.0),
+                false,
+            ),
+        },
+    };
     // Cost estimate: the plastic zone grows with the friction angle, the dofs with the cube of
     // the cell scale (the T3 meshes and the phi = 0 runs are the cheap ones).
     let cost = |i: usize| {
-        let sc = &scenes[i];
-        let phi = sc.material[0].plastic.map_or(0.0, |p| p.friction_angle);
-        let cells = match tasks.get(i) {
-            Some(t) => t.3,
-            None => CONVERGENCE_SCALES
-                .get((i - tasks.len()) / 2)
-                .copied()
-                .unwrap_or(1.0),
-        };
+        let phi = scenes[i].material[0]
+            .plastic
+            .map_or(0.0, |p| p.friction_angle);
+        let cells = cells_of(i).0;
         (1.0 + phi) * cells * cells * cells
     };
-    // The psi = 0 runs of the study and the reach scan's coarser ones are also solved by the
-    // conventional Newton method, for comparison (NEWTON_REACH_MAX_SCALE).
-    let reach_start = tasks.len() + 2 * CONVERGENCE_SCALES.len() + LOCKING.len();
+    // The psi = 0 runs on the coarser meshes are also solved by the conventional Newton
+    // method, for comparison (NEWTON_MAX_CELL_SCALE).
     let with_newton = |i: usize| {
-        tasks.get(i).is_some_and(|t| t.2 == 0.0)
-            || REACH_SCALES
-                .get(i.wrapping_sub(reach_start))
-                .is_some_and(|&c| c <= NEWTON_REACH_MAX_SCALE)
+        let (cells, psi0) = cells_of(i);
+        psi0 && cells <= NEWTON_MAX_CELL_SCALE
     };
     let mut runs = super::run_longest_first(scenes.len(), cost, |i| {
         let mut run = footing(&scenes[i], path, b)?;
@@ -518,33 +589,42 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         let nc = prandtl_nc(phi);
         let ins = runs_iter.next().expect("task order")?;
         let cir = runs_iter.next().expect("task order")?;
-        // psi = 0 and its associated twin, both on the coarse mesh.
-        let non = if phi > 0.0 {
+        // psi = 0 and its associated twin, both on the non-associated mesh at its cell scale.
+        let cs = prm.nonassociated_scale(phi).unwrap_or(f64::NAN);
+        let non = if cs.is_nan() {
+            None
+        } else {
             let psi0 = runs_iter.next().expect("task order")?;
             let twin = runs_iter.next().expect("task order")?;
             Some((psi0, twin))
-        } else {
-            None
         };
-        let cs = NONASSOCIATED_CELL_SCALE;
-        for (r, pol, psi, cells) in [(&ins, 0.0, 1.0, 1.0), (&cir, 1.0, 1.0, 1.0)]
+        // Mesh codes of p_delta.csv: 0 the validation mesh, 1 the non-associated one.
+        let mesh_name = |mesh: f64, cells: f64| {
+            if mesh == 0.0 {
+                "validation mesh".to_string()
+            } else {
+                format!("non-associated mesh x {cells}")
+            }
+        };
+        for (r, pol, psi, cells, mesh) in [(&ins, 0.0, 1.0, 1.0, 0.0), (&cir, 1.0, 1.0, 1.0, 0.0)]
             .into_iter()
             .chain(
                 non.as_ref()
-                    .map(|(r, t)| [(r, 0.0, 0.0, cs), (t, 0.0, 1.0, cs)])
+                    .map(|(r, t)| [(r, 0.0, 0.0, cs, 1.0), (t, 0.0, 1.0, cs, 1.0)])
                     .into_iter()
                     .flatten(),
             )
         {
+            let on = mesh_name(mesh, cells);
             for &(f, pieces) in &r.cut_increments {
                 out.notes.push(format!(
-                    "phi = {phi}, psi = {psi}, cells x {cells}: the increment to settlement {f:.4} b \
+                    "phi = {phi}, psi = {psi}, {on}: the increment to settlement {f:.4} b \
                      ended on a ray of a non-PSD M and was solved in {pieces} sub-increments."
                 ));
             }
             if let Some(f) = &r.failure {
                 out.notes.push(format!(
-                    "phi = {phi}, {} polygon, psi = {psi}, cells x {cells}: the run stopped: {f}.",
+                    "phi = {phi}, {} polygon, psi = {psi}, {on}: the run stopped: {f}.",
                     if pol == 0.0 {
                         "inscribed"
                     } else {
@@ -553,7 +633,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                 ));
             }
             for &(d, q) in &r.curve {
-                curves.push(&[phi, pol, psi, d, q, cells]);
+                curves.push(&[phi, pol, psi, d, q, cells, mesh]);
             }
         }
         let tag = format!("phi{}", phi as i64);
@@ -609,11 +689,12 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                 );
                 let lcp = r.reach(b);
                 out.notes.push(format!(
-                    "phi = {phi}, psi = 0, cells x {NONASSOCIATED_CELL_SCALE}: the conventional \
+                    "phi = {phi}, psi = 0, {}: the conventional \
                      Newton method (return mapping per point, consistent tangent factored by \
                      sparse LU, line search, up to {} halvings of a failed increment) on the same \
                      mesh and schedule converges to {reach:.2} x the first-yield settlement \
                      (q / c = {:.3}){}; the LCP path reaches {lcp:.2} x.",
+                    mesh_name(1.0, cs),
                     NewtonSettings::default().cuts,
                     nr.last.1,
                     nr.failure
@@ -634,11 +715,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         }
         if phi == phi_reach {
             if let Some((r, _)) = &non {
-                reach.push(&reach_row(phi, NONASSOCIATED_CELL_SCALE, r, b));
+                reach.push(&reach_row(phi, cs, r, b));
             }
         }
         let twin = non.as_ref().map_or(f64::NAN, |(_, t)| t.capacity);
-        summary.push(&[phi, nc, ins.capacity, cir.capacity, mid, nonv, twin]);
+        summary.push(&[phi, nc, ins.capacity, cir.capacity, mid, nonv, twin, cs]);
         let last = ins.curve.last().map_or(0.0, |p| p.0) * b;
         out.quantity(
             &format!("settlement_over_first_yield_{tag}"),
@@ -648,11 +729,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         if phi == 0.0 {
             main_history = ins.history.clone();
         }
-        let code = |pol: f64, psi: f64, cells: f64| {
+        let code = |pol: f64, psi: f64, mesh: f64| {
             curves
                 .rows
                 .iter()
-                .filter(|r| r[0] == phi && r[1] == pol && r[2] == psi && r[5] == cells)
+                .filter(|r| r[0] == phi && r[1] == pol && r[2] == psi && r[6] == mesh)
                 .map(|r| (r[3], r[4]))
                 .collect::<Vec<_>>()
         };
@@ -666,23 +747,23 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         };
         fig.series.push(Series {
             label: format!("phi = {phi}: inscribed"),
-            points: code(0.0, 1.0, 1.0),
+            points: code(0.0, 1.0, 0.0),
             style: SeriesStyle::LineMarkers,
         });
         fig.series.push(Series {
             label: format!("phi = {phi}: circumscribed"),
-            points: code(1.0, 1.0, 1.0),
+            points: code(1.0, 1.0, 0.0),
             style: SeriesStyle::Dashed,
         });
         if non.is_some() {
             fig.series.push(Series {
-                label: format!("phi = {phi}: psi = 0, inscribed, cells x {cs}"),
-                points: code(0.0, 0.0, cs),
+                label: format!("phi = {phi}: psi = 0, inscribed, {}", mesh_name(1.0, cs)),
+                points: code(0.0, 0.0, 1.0),
                 style: SeriesStyle::Line,
             });
             fig.series.push(Series {
-                label: format!("phi = {phi}: psi = 1, inscribed, cells x {cs}"),
-                points: code(0.0, 1.0, cs),
+                label: format!("phi = {phi}: psi = 1, inscribed, {}", mesh_name(1.0, cs)),
+                points: code(0.0, 1.0, 1.0),
                 style: SeriesStyle::Line,
             });
         }
@@ -699,8 +780,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                  associated curves must flatten near Prandtl's N_c, the inscribed below the \
                  circumscribed, and must not diverge past collapse{}",
                 if non.is_some() {
-                    "; psi = 0 must lie below its associated twin on the same half-scale mesh \
-                     (where it stops, Lemke ended on a ray: see the notes)."
+                    "; psi = 0 must lie below its associated twin on the same mesh (where it \
+                     stops, Lemke ended on a ray: see the notes)."
                 } else {
                     "."
                 }
@@ -867,13 +948,14 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     out.notes.push(
         "q_u is the plateau value: the load at the last settlement, far past collapse; \
          plateau_rise_* is its rise over the last increment. In bearing_capacity.csv the \
-         nonassociated_psi0 and associated_twin columns are on the half-scale mesh (cells x \
-         0.5) of the scene's nonassociated_mesh (the former T6 mesh, see scene.toml), the \
+         nonassociated_psi0 and associated_twin columns are on the scene's nonassociated_mesh \
+         (the former T6 mesh, see scene.toml) at the row's nonassociated_cell_scale, the \
          others on the validation mesh. Polygon codes in p_delta.csv: 0 = inscribed, 1 = circumscribed; \
+         mesh codes in p_delta.csv: 0 = the validation mesh, 1 = nonassociated_mesh (at cell_scale); \
          pattern codes in locking.csv: 0 = ordinary T3, 1 = crossed T3, 2 = T6, 3 = T10."
             .into(),
     );
-    for (&cells, r) in REACH_SCALES.iter().zip(reach_runs) {
+    for (&cells, r) in reach_scales.iter().zip(reach_runs) {
         reach.push(&reach_row(phi_reach, cells, &r?, b));
     }
     reach.rows.sort_by(|a, c| a[1].total_cmp(&c[1]));
@@ -930,4 +1012,52 @@ fn reach_row(phi: f64, cells: f64, r: &FootingRun, b: f64) -> [f64; 8] {
         if r.failure.is_some() { 1.0 } else { 0.0 },
         newton,
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str) -> Params {
+        toml::from_str(text).expect("parses")
+    }
+
+    const STUDY: &str = "half_width = 1.0\nfriction_angles = [0.0, 30.0]\n";
+
+    fn entry(phi: f64, cells: f64) -> String {
+        let cells = if cells.is_nan() {
+            "nan".to_string()
+        } else {
+            format!("{cells:?}")
+        };
+        format!("[[nonassociated]]\nfriction_angle = {phi:?}\ncell_scale = {cells}\n")
+    }
+
+    /// A psi = 0 entry names a friction angle of the study above 0, once, with a positive cell
+    /// scale; the error names the entry and what is wrong with it.
+    #[test]
+    fn nonassociated_entries_are_checked() {
+        let path = Path::new("scene.toml");
+        let ok = read(&format!("{STUDY}{}", entry(30.0, 1.0)));
+        assert!(ok.check(path).is_ok());
+        assert_eq!(ok.nonassociated_scale(30.0), Some(1.0));
+        assert_eq!(ok.nonassociated_scale(0.0), None);
+        let bad = [
+            (entry(20.0, 1.0), "[0]", "not one of friction_angles"),
+            (entry(0.0, 1.0), "[0]", "above 0"),
+            (entry(30.0, 0.0), "[0]", "must be positive"),
+            (entry(30.0, f64::NAN), "[0]", "must be positive"),
+            (entry(30.0, 1.0) + &entry(30.0, 0.5), "[1]", "twice"),
+        ];
+        for (entries, index, says) in bad {
+            let e = read(&format!("{STUDY}{entries}"))
+                .check(path)
+                .expect_err("refused")
+                .to_string();
+            assert!(
+                e.contains(&format!("benchmark.nonassociated{index}")) && e.contains(says),
+                "{e}"
+            );
+        }
+    }
 }
