@@ -68,7 +68,10 @@ impl Params {
             } else if n.friction_angle <= 0.0 {
                 Some("friction_angle must be above 0 (psi has no effect at phi = 0)".into())
             } else if !(n.cell_scale.is_finite() && n.cell_scale > 0.0) {
-                Some(format!("cell_scale = {} must be positive", n.cell_scale))
+                Some(format!(
+                    "cell_scale = {} must be a positive finite number",
+                    n.cell_scale
+                ))
             } else if self.nonassociated[..i]
                 .iter()
                 .any(|m| m.friction_angle == n.friction_angle)
@@ -179,9 +182,10 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
 /// & Burd 1997, J. Geotech. Geoenviron. Eng.).
 pub const RAY_CUTS: usize = 2;
 
-/// Cell scales (of the non-associated mesh) of the reach scan: the psi = 0 run at the largest
-/// friction angle on each (the study's own run gives its scale's row), to show how far each
-/// mesh's curve gets before its ray. Measured outside validate (too slow for it), phi = 30:
+/// Cell scales (of the non-associated mesh) of the reach scan: on each, the psi = 0 run at the
+/// largest friction angle that has a `[[benchmark.nonassociated]]` entry (a scale the study runs
+/// at that angle is not run again: the study's run gives its row), to show how far each mesh's
+/// curve gets before its ray. Measured outside validate (too slow for it), phi = 30:
 /// x0.85 reaches 10.4 x first yield (0.6 s), x1 22.75 x (9 s, 74,892 pivots: scene.toml says
 /// why the study does not run it). Earlier solver versions gave x0.85 20.8 x: which of the
 /// several solutions of a non-PSD LCP Lemke finds moves the ray.
@@ -195,6 +199,11 @@ const REACH_SCALES: [f64; 5] = [0.25, 0.35, 0.5, 0.6, 0.71];
 /// validate (2 s, 4 to 6 s and 10.4 s, which validate cannot spare): on x0.6, x0.71 and x1 at
 /// 6.01, 3.75 and 4.55 x against 15.0, 6.56 and 22.75 x.
 const NEWTON_MAX_CELL_SCALE: f64 = 0.5;
+
+/// Mesh codes of p_delta.csv: the validation mesh, and `nonassociated_mesh` at a psi = 0 run's
+/// cell scale.
+const VALIDATION_MESH: f64 = 0.0;
+const NONASSOCIATED_MESH: f64 = 1.0;
 
 /// Cell scales of the coarser levels of the phi = 0 convergence study (the validation mesh, 1,
 /// is the finest).
@@ -590,27 +599,29 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         let ins = runs_iter.next().expect("task order")?;
         let cir = runs_iter.next().expect("task order")?;
         // psi = 0 and its associated twin, both on the non-associated mesh at its cell scale.
-        let cs = prm.nonassociated_scale(phi).unwrap_or(f64::NAN);
-        let non = if cs.is_nan() {
-            None
-        } else {
-            let psi0 = runs_iter.next().expect("task order")?;
-            let twin = runs_iter.next().expect("task order")?;
-            Some((psi0, twin))
+        let non = match prm.nonassociated_scale(phi) {
+            Some(_) => {
+                let psi0 = runs_iter.next().expect("task order")?;
+                let twin = runs_iter.next().expect("task order")?;
+                Some((psi0, twin))
+            }
+            None => None,
         };
-        // Mesh codes of p_delta.csv: 0 the validation mesh, 1 the non-associated one.
+        // Read only with `non` (NaN in bearing_capacity.csv where phi has no psi = 0 run).
+        let cs = prm.nonassociated_scale(phi).unwrap_or(f64::NAN);
         let mesh_name = |mesh: f64, cells: f64| {
-            if mesh == 0.0 {
+            if mesh == VALIDATION_MESH {
                 "validation mesh".to_string()
             } else {
                 format!("non-associated mesh x {cells}")
             }
         };
-        for (r, pol, psi, cells, mesh) in [(&ins, 0.0, 1.0, 1.0, 0.0), (&cir, 1.0, 1.0, 1.0, 0.0)]
+        let (m0, m1) = (VALIDATION_MESH, NONASSOCIATED_MESH);
+        for (r, pol, psi, cells, mesh) in [(&ins, 0.0, 1.0, 1.0, m0), (&cir, 1.0, 1.0, 1.0, m0)]
             .into_iter()
             .chain(
                 non.as_ref()
-                    .map(|(r, t)| [(r, 0.0, 0.0, cs, 1.0), (t, 0.0, 1.0, cs, 1.0)])
+                    .map(|(r, t)| [(r, 0.0, 0.0, cs, m1), (t, 0.0, 1.0, cs, m1)])
                     .into_iter()
                     .flatten(),
             )
@@ -694,7 +705,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                      sparse LU, line search, up to {} halvings of a failed increment) on the same \
                      mesh and schedule converges to {reach:.2} x the first-yield settlement \
                      (q / c = {:.3}){}; the LCP path reaches {lcp:.2} x.",
-                    mesh_name(1.0, cs),
+                    mesh_name(m1, cs),
                     NewtonSettings::default().cuts,
                     nr.last.1,
                     nr.failure
@@ -747,23 +758,23 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         };
         fig.series.push(Series {
             label: format!("phi = {phi}: inscribed"),
-            points: code(0.0, 1.0, 0.0),
+            points: code(0.0, 1.0, m0),
             style: SeriesStyle::LineMarkers,
         });
         fig.series.push(Series {
             label: format!("phi = {phi}: circumscribed"),
-            points: code(1.0, 1.0, 0.0),
+            points: code(1.0, 1.0, m0),
             style: SeriesStyle::Dashed,
         });
         if non.is_some() {
             fig.series.push(Series {
-                label: format!("phi = {phi}: psi = 0, inscribed, {}", mesh_name(1.0, cs)),
-                points: code(0.0, 0.0, 1.0),
+                label: format!("phi = {phi}: psi = 0, inscribed, {}", mesh_name(m1, cs)),
+                points: code(0.0, 0.0, m1),
                 style: SeriesStyle::Line,
             });
             fig.series.push(Series {
-                label: format!("phi = {phi}: psi = 1, inscribed, {}", mesh_name(1.0, cs)),
-                points: code(0.0, 1.0, 1.0),
+                label: format!("phi = {phi}: psi = 1, inscribed, {}", mesh_name(m1, cs)),
+                points: code(0.0, 1.0, m1),
                 style: SeriesStyle::Line,
             });
         }
@@ -1025,10 +1036,11 @@ mod tests {
     const STUDY: &str = "half_width = 1.0\nfriction_angles = [0.0, 30.0]\n";
 
     fn entry(phi: f64, cells: f64) -> String {
-        let cells = if cells.is_nan() {
-            "nan".to_string()
-        } else {
-            format!("{cells:?}")
+        // TOML spells the non-finite values nan and inf.
+        let cells = match cells {
+            c if c.is_nan() => "nan".to_string(),
+            c if c.is_infinite() => "inf".to_string(),
+            c => format!("{c:?}"),
         };
         format!("[[nonassociated]]\nfriction_angle = {phi:?}\ncell_scale = {cells}\n")
     }
@@ -1045,8 +1057,9 @@ mod tests {
         let bad = [
             (entry(20.0, 1.0), "[0]", "not one of friction_angles"),
             (entry(0.0, 1.0), "[0]", "above 0"),
-            (entry(30.0, 0.0), "[0]", "must be positive"),
-            (entry(30.0, f64::NAN), "[0]", "must be positive"),
+            (entry(30.0, 0.0), "[0]", "positive finite"),
+            (entry(30.0, f64::NAN), "[0]", "positive finite"),
+            (entry(30.0, f64::INFINITY), "[0]", "positive finite"),
             (entry(30.0, 1.0) + &entry(30.0, 0.5), "[1]", "twice"),
         ];
         for (entries, index, says) in bad {

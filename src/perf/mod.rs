@@ -28,10 +28,11 @@ use std::time::Instant;
 /// predicted to take longer is skipped. 300 s admits the footing's level 6 (6,023 dofs) for
 /// `newton` and keeps their share of the study under 20 minutes.
 pub const BUDGET_S: f64 = 300.0;
-/// Per-run time budget (s) of `fast`, the suite's own path: large enough for the footing's
-/// finest level (24,143 dofs, the "at least 20,000"), which `fast` was predicted to
-/// finish in about 45 minutes (slope 2.5 over its finest three levels up to 6,023 dofs), so that
-/// its growth is measured up to there, not extrapolated. The study then takes about 70 minutes.
+/// Per-run time budget (s) of `fast`, the suite's own path, set so that its growth is measured
+/// beyond the comparison variants' levels: the footing's level 7 (11,846 dofs) is expected to
+/// take 8 minutes, level 8 (24,143 dofs, the "at least 20,000") about an hour. Measured
+/// in the committed study: level 7 took 511 s, and level 8, predicted at 3,637 s from levels 6
+/// and 7 (log-log slope 2.76, see `predict`), was skipped; the study took 21 minutes.
 pub const FAST_BUDGET_S: f64 = 3600.0;
 
 /// The per-run time budget of a variant.
@@ -295,8 +296,9 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
                 pg.tick(&tag);
             }
             if let Some(k) = k_active {
-                // Repeated under the same rule as the runs (its solves take as long as a
-                // variant run at the finest footing levels).
+                // Like a run: measured once, and if that took under REPEAT_BELOW_S again with
+                // every time the median of 3 (at the finest footing levels its block solves take
+                // minutes).
                 let mut limit = runs::physical_limit(&scene, &path, study, &k, 1)?;
                 if limit.total() < REPEAT_BELOW_S {
                     limit = runs::physical_limit(&scene, &path, study, &k, 3)?;
