@@ -973,11 +973,30 @@ fn fast_reach(rows: &[Row], skips: &[Skip]) -> String {
             "`fast` finishes the footing's finest level ({dofs} free dofs) in {wall:.0} s (its \
              budget is {FAST_BUDGET_S} s, the other variants' {BUDGET_S} s), but"
         ),
-        Some((dofs, _)) => format!(
-            "The footing's finest `fast` level has {dofs} free dofs, not the study's finest \
-             ({study_finest} dofs, in `skipped.csv`), whose predicted time was over the \
-             {FAST_BUDGET_S} s budget:"
-        ),
+        Some((dofs, _)) => {
+            // Why the next level has no completed run: its skip, or the run that stopped.
+            let skip = skips
+                .iter()
+                .find(|k| k.study == Study::Footing && k.variant == Variant::Fast);
+            let stopped = rows
+                .iter()
+                .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
+                .filter(|r| r.result.dofs > dofs)
+                .find_map(|r| Some((r.result.dofs, r.result.failure.as_ref()?)));
+            let head = format!(
+                "The footing's finest `fast` level has {dofs} free dofs, not the study's finest \
+                 ({study_finest} dofs"
+            );
+            match (stopped, skip) {
+                (Some((d, f)), _) => format!("{head}): its run on {d} dofs stopped ({f}):"),
+                (None, Some(k)) if k.reason.starts_with("predicted") => format!(
+                    "{head}, in `skipped.csv`), whose predicted time was over the \
+                     {FAST_BUDGET_S} s budget:"
+                ),
+                (None, Some(k)) => format!("{head}, in `skipped.csv`: {}):", k.reason),
+                (None, None) => format!("{head}), which it did not run:"),
+            }
+        }
         None => "`fast` finished no footing level:".to_string(),
     }
 }
@@ -1061,4 +1080,77 @@ fn machine() -> String {
             format!("{:.1} GiB", kb / 1024.0 / 1024.0)
         });
     format!("- nproc: {nproc}\n- CPU: {cpu}\n- memory: {mem}\n- build: `cargo build --profile ci` (release + debug assertions + overflow checks), `target-cpu=native` (`.cargo/config.toml`)")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fast_row(dofs: usize, failure: Option<&str>) -> Row {
+        Row {
+            study: Study::Footing,
+            variant: Variant::Fast,
+            level: 0,
+            scale: 1.0,
+            result: RunResult {
+                dofs,
+                conditions: 0,
+                active: 0,
+                increments: 1,
+                pivots: 0,
+                wall: 12.0,
+                error: 0.0,
+                history: Vec::new(),
+                newton: Vec::new(),
+                failure: failure.map(str::to_string),
+            },
+            repeats: 1,
+        }
+    }
+
+    fn fast_skip(dofs: usize, reason: &str) -> Skip {
+        Skip {
+            study: Study::Footing,
+            variant: Variant::Fast,
+            level: 1,
+            scale: 2.0,
+            dofs,
+            conditions: 0,
+            reason: reason.to_string(),
+        }
+    }
+
+    /// The README's sentence on how far `fast` got names the real reason it stopped short of the
+    /// study's finest footing level: reached, predicted over budget, another skip, or a run that
+    /// stopped (a stopped run on a coarser level does not count).
+    #[test]
+    fn fast_reach_names_why_the_finest_level_is_missing() {
+        let reached = fast_reach(&[fast_row(100, None), fast_row(200, None)], &[]);
+        assert!(
+            reached
+                .starts_with("`fast` finishes the footing's finest level (200 free dofs) in 12 s"),
+            "{reached}"
+        );
+        let head = "The footing's finest `fast` level has 100 free dofs, not the study's finest \
+                    (200 dofs";
+        let rows = [fast_row(50, Some("ray")), fast_row(100, None)];
+        let predicted = fast_reach(&rows, &[fast_skip(200, "predicted 3637 s (> budget)")]);
+        assert_eq!(
+            predicted,
+            format!("{head}, in `skipped.csv`), whose predicted time was over the 3600 s budget:")
+        );
+        let cascade = fast_reach(
+            &rows,
+            &[fast_skip(200, "a coarser level was skipped (time)")],
+        );
+        assert_eq!(
+            cascade,
+            format!("{head}, in `skipped.csv`: a coarser level was skipped (time)):")
+        );
+        let stopped = fast_reach(&[fast_row(100, None), fast_row(200, Some("ray"))], &[]);
+        assert_eq!(
+            stopped,
+            format!("{head}): its run on 200 dofs stopped (ray):")
+        );
+    }
 }
