@@ -152,9 +152,9 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
 }
 
 /// Halvings of an increment whose Lemke path ended on a ray of a non-PSD M (psi = 0):
-/// [`Analysis::step_cutting`] retries it in 2, then 4 sub-increments. Measured on the validation
-/// study: the phi = 20 run's ray at 19.0 x first yield is passed with 2 halves; the phi = 30 ray
-/// at 7.2 x first yield is not passed with 4, nor with 16 (tried with 4 halvings, which gave the
+/// [`Analysis::step_cutting`] retries it in 2, then 4 sub-increments. Measured on the half-scale
+/// non-associated mesh: the phi = 20 run's ray at 19.0 x first yield is passed with 2 halves; the
+/// phi = 30 ray at 7.2 x first yield is not passed with 4, nor with 16 (tried with 4 halvings, which gave the
 /// same curves in 6 % more time for the footing's validation), nor with 256 (8 halvings: the
 /// load reaches q / c = 12.39, still rising, then a ray). Associated runs never ray under
 /// displacement control, so they are unaffected.
@@ -182,13 +182,27 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
 /// & Burd 1997, J. Geotech. Geoenviron. Eng.).
 pub const RAY_CUTS: usize = 2;
 
+/// The issue's reach target: every P-delta curve, associated or not, goes on to at least this
+/// many times the first-yield settlement (no step of the run fails before).
+const REACH_TARGET: f64 = 20.0;
+
+/// How far a run's reach (settlement of its last solved increment over the first-yield
+/// settlement) falls short of [`REACH_TARGET`], as a fraction of it: exactly 0 when the target is
+/// met, so that its check needs no tolerance; NaN for a NaN reach, which fails it.
+fn reach_shortfall(reach: f64) -> f64 {
+    if reach >= REACH_TARGET {
+        0.0
+    } else {
+        1.0 - reach / REACH_TARGET
+    }
+}
+
 /// Cell scales (of the non-associated mesh) of the reach scan: on each, the psi = 0 run at the
 /// largest friction angle that has a `[[benchmark.nonassociated]]` entry (a scale the study runs
 /// at that angle is not run again: the study's run gives its row), to show how far each mesh's
-/// curve gets before its ray. Measured outside validate (too slow for it), phi = 30:
-/// x0.85 reaches 10.4 x first yield (0.6 s), x1 22.75 x (9 s, 74,892 pivots: scene.toml says
-/// why the study does not run it). Earlier solver versions gave x0.85 20.8 x: which of the
-/// several solutions of a non-PSD LCP Lemke finds moves the ray.
+/// curve gets before its ray (the study's phi = 30 run, on x1, reaches 22.75 x first yield).
+/// Measured outside validate, phi = 30: x0.85 reaches 10.4 x (0.6 s). Earlier solver versions
+/// gave x0.85 20.8 x: which of the several solutions of a non-PSD LCP Lemke finds moves the ray.
 const REACH_SCALES: [f64; 5] = [0.25, 0.35, 0.5, 0.6, 0.71];
 
 /// Largest cell scale whose psi = 0 runs (the study's and the reach scan's) are also solved by
@@ -719,6 +733,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                     r.reach(b),
                     "1",
                 );
+                out.quantity(
+                    &format!("reach_shortfall_{tag}_psi0"),
+                    reach_shortfall(r.reach(b)),
+                    "1",
+                );
                 if let Some(&(_, qa)) = twin.curve.iter().find(|p| p.0 == d) {
                     out.quantity(&format!("nonassociated_ratio_{tag}"), q / qa, "1");
                 }
@@ -735,6 +754,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         out.quantity(
             &format!("settlement_over_first_yield_{tag}"),
             last / ins.first_yield,
+            "1",
+        );
+        out.quantity(
+            &format!("reach_shortfall_{tag}"),
+            reach_shortfall(last / ins.first_yield),
             "1",
         );
         if phi == 0.0 {
@@ -993,8 +1017,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
              cell scales (nonassociated_reach.csv), settlement at its last solved increment \
              over the first-yield settlement, and where the conventional Newton method with \
              increment cutting stops on the same mesh and schedule: {}. The point where Lemke \
-             meets a ray of the non-PSD M does not move steadily with the mesh (finer meshes, too slow for \
-             validate, are given at REACH_SCALES in src/benchmark/prandtl.rs; what was tried \
+             meets a ray of the non-PSD M does not move steadily with the mesh (a mesh measured \
+             outside validate is given at REACH_SCALES in src/benchmark/prandtl.rs; what was tried \
              against the ray, cuts, screening off, covering vectors, a semismooth Newton method \
              and plastic-multiplier control, at RAY_CUTS).",
             cells.join(", ")
@@ -1034,6 +1058,17 @@ mod tests {
     }
 
     const STUDY: &str = "half_width = 1.0\nfriction_angles = [0.0, 30.0]\n";
+
+    /// The shortfall is 0 from the target on, the missing fraction below it, and NaN (a failed
+    /// check) for a run whose reach could not be computed.
+    #[test]
+    fn reach_shortfall_is_zero_exactly_when_the_target_is_met() {
+        assert_eq!(reach_shortfall(REACH_TARGET), 0.0);
+        assert_eq!(reach_shortfall(267.2), 0.0);
+        assert_eq!(reach_shortfall(0.75 * REACH_TARGET), 0.25);
+        assert_eq!(reach_shortfall(0.0), 1.0);
+        assert!(reach_shortfall(f64::NAN).is_nan());
+    }
 
     fn entry(phi: f64, cells: f64) -> String {
         // TOML spells the non-finite values nan and inf.
