@@ -111,8 +111,14 @@ fn validate(reference: &std::path::Path, reports: &std::path::Path, scenes: &[St
             return ExitCode::from(EXIT_INPUT);
         }
     };
+    // The quantity column as wide as its longest name, so that the columns stay aligned.
+    let width = results
+        .iter()
+        .flat_map(|r| &r.checks)
+        .map(|c| c.quantity.len())
+        .fold("quantity".len(), usize::max);
     println!(
-        "{:<19} {:<43} {:<10} {:>14} {:>14} {:>9} {:>9}  status",
+        "{:<19} {:<width$} {:<10} {:>14} {:>14} {:>9} {:>9}  status",
         "scene", "quantity", "kind", "reference", "computed", "rel_err", "tol"
     );
     let (mut passed, mut failed) = (0, 0);
@@ -127,7 +133,7 @@ fn validate(reference: &std::path::Path, reports: &std::path::Path, scenes: &[St
                 failed += 1;
             }
             println!(
-                "{:<19} {:<43} {:<10} {:>14} {:>14} {:>9} {:>9}  {}",
+                "{:<19} {:<width$} {:<10} {:>14} {:>14} {:>9} {:>9}  {}",
                 c.scene,
                 c.quantity,
                 c.kind.name(),

@@ -182,8 +182,9 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
 /// & Burd 1997, J. Geotech. Geoenviron. Eng.).
 pub const RAY_CUTS: usize = 2;
 
-/// The reach target: every P-delta curve, associated or not, goes on to at least this
-/// many times the first-yield settlement (no step of the run fails before).
+/// The reach target: a P-delta curve goes on to at least this many times the first-yield
+/// settlement (no step of the run fails before). Checked on every associated inscribed run and
+/// every psi = 0 run (`reach_shortfall_*`).
 const REACH_TARGET: f64 = 20.0;
 
 /// How far a run's reach (settlement of its last solved increment over the first-yield
@@ -194,6 +195,16 @@ fn reach_shortfall(reach: f64) -> f64 {
         0.0
     } else {
         1.0 - reach / REACH_TARGET
+    }
+}
+
+/// How far a ratio exceeds 1: exactly 0 up to 1, so that its check needs no tolerance; NaN for a
+/// NaN ratio, which fails it.
+fn excess_over_one(ratio: f64) -> f64 {
+    if ratio <= 1.0 {
+        0.0
+    } else {
+        ratio - 1.0
     }
 }
 
@@ -727,19 +738,24 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
                         .map_or(String::new(), |f| format!(", then stops: {f}"))
                 ));
             }
+            out.quantity(
+                &format!("reach_shortfall_{tag}_psi0"),
+                reach_shortfall(r.reach(b)),
+                "1",
+            );
             if let Some(&(d, q)) = r.curve.last() {
                 out.quantity(
                     &format!("settlement_over_first_yield_{tag}_psi0"),
                     r.reach(b),
                     "1",
                 );
-                out.quantity(
-                    &format!("reach_shortfall_{tag}_psi0"),
-                    reach_shortfall(r.reach(b)),
-                    "1",
-                );
                 if let Some(&(_, qa)) = twin.curve.iter().find(|p| p.0 == d) {
                     out.quantity(&format!("nonassociated_ratio_{tag}"), q / qa, "1");
+                    out.quantity(
+                        &format!("nonassociated_excess_{tag}"),
+                        excess_over_one(q / qa),
+                        "1",
+                    );
                 }
             }
         }
@@ -991,7 +1007,18 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             .into(),
     );
     for (&cells, r) in reach_scales.iter().zip(reach_runs) {
-        reach.push(&reach_row(phi_reach, cells, &r?, b));
+        let row = reach_row(phi_reach, cells, &r?, b);
+        // Regression values of the scan (how far each mesh gets, and Newton where it runs).
+        let tag = format!("phi{}_psi0_x{cells}", phi_reach as i64);
+        out.quantity(&format!("settlement_over_first_yield_{tag}"), row[4], "1");
+        if !row[7].is_nan() {
+            out.quantity(
+                &format!("newton_settlement_over_first_yield_{tag}"),
+                row[7],
+                "1",
+            );
+        }
+        reach.push(&row);
     }
     reach.rows.sort_by(|a, c| a[1].total_cmp(&c[1]));
     if !reach.rows.is_empty() {
@@ -1068,6 +1095,15 @@ mod tests {
         assert_eq!(reach_shortfall(0.75 * REACH_TARGET), 0.25);
         assert_eq!(reach_shortfall(0.0), 1.0);
         assert!(reach_shortfall(f64::NAN).is_nan());
+    }
+
+    /// The excess is 0 up to 1, the excess above it, and NaN (a failed check) for a NaN ratio.
+    #[test]
+    fn excess_over_one_is_zero_exactly_up_to_one() {
+        assert_eq!(excess_over_one(1.0), 0.0);
+        assert_eq!(excess_over_one(0.731), 0.0);
+        assert_eq!(excess_over_one(1.25), 0.25);
+        assert!(excess_over_one(f64::NAN).is_nan());
     }
 
     fn entry(phi: f64, cells: f64) -> String {
