@@ -67,6 +67,12 @@ fn levels(study: Study, quick: bool) -> Vec<f64> {
 /// it in at most a third of `newton`'s time).
 const FOOTING_TARGET_ERROR: f64 = 0.005;
 
+/// The issue's targets for `fast` on the footing's finest levels: at most this many times the
+/// physical limit, and a log-log slope of its wall time against the dofs of at most
+/// [`SLOPE_TARGET`].
+const LIMIT_FACTOR_TARGET: f64 = 3.0;
+const SLOPE_TARGET: f64 = 1.5;
+
 struct Row {
     study: Study,
     variant: Variant,
@@ -154,6 +160,31 @@ pub fn loglog_slope(x: &[f64], y: &[f64]) -> f64 {
     let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
     let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
     sxy / sxx
+}
+
+/// The log-log slopes of y against x over all points and over the finest three (NaN with
+/// fewer).
+fn slopes_all_and_finest(x: &[f64], y: &[f64]) -> (f64, f64) {
+    let k = x.len();
+    let fine = if k >= 3 {
+        loglog_slope(&x[k - 3..], &y[k - 3..])
+    } else {
+        f64::NAN
+    };
+    (loglog_slope(x, y), fine)
+}
+
+/// The largest least-squares log-log slope that a ratio y / y_ref between 1 and `c` can have
+/// against x at these x: c' = ln c on the points above the mean of ln x and 0 below gives
+/// ln c sum_(above) (ln x_i - mean) / sum (ln x_i - mean)^2, and no ratio in that band more.
+/// So a y within a factor c of y_ref at every x has a slope, fitted at the same x, within this
+/// of y_ref's.
+fn ratio_slope_bound(x: &[f64], c: f64) -> f64 {
+    let lx: Vec<f64> = x.iter().map(|v| v.ln()).collect();
+    let mean = lx.iter().sum::<f64>() / lx.len() as f64;
+    let sxx: f64 = lx.iter().map(|v| (v - mean).powi(2)).sum();
+    let above: f64 = lx.iter().map(|v| (v - mean).max(0.0)).sum();
+    c.ln() * above / sxx
 }
 
 /// Predicted wall time of the next level from the previous ones of the same variant.
@@ -539,13 +570,7 @@ fn write_all(
             });
             let d: Vec<f64> = sel.iter().map(|r| r.result.dofs as f64).collect();
             let t: Vec<f64> = sel.iter().map(|r| r.result.wall).collect();
-            let slope = loglog_slope(&d, &t);
-            let k = sel.len();
-            let slope_fine = if k >= 3 {
-                loglog_slope(&d[k - 3..], &t[k - 3..])
-            } else {
-                f64::NAN
-            };
+            let (slope, slope_fine) = slopes_all_and_finest(&d, &t);
             slopes.push((st, v, slope, slope_fine));
             f2.series.push(Series {
                 label: format!("{label}: slope {slope:.2}"),
@@ -554,12 +579,14 @@ fn write_all(
             });
         }
     }
+    let mut limit_slopes = Vec::new();
     for st in [Study::Footing, Study::Hertz] {
         let sel: Vec<&LimitRow> = limits.iter().filter(|l| l.study == st).collect();
         let d: Vec<f64> = sel.iter().map(|l| l.dofs as f64).collect();
         let t: Vec<f64> = sel.iter().map(|l| l.limit.total()).collect();
         if !sel.is_empty() {
-            let slope = loglog_slope(&d, &t);
+            let (slope, fine) = slopes_all_and_finest(&d, &t);
+            limit_slopes.push((st, slope, fine, ratio_slope_bound(&d, LIMIT_FACTOR_TARGET)));
             f2.series.push(Series {
                 label: format!("{} physical limit: slope {slope:.2}", st.id()),
                 points: d.into_iter().zip(t).collect(),
@@ -820,6 +847,15 @@ fn write_all(
                 );
             }
         }
+        for &(s2, slope, fine, _) in &limit_slopes {
+            if s2 == st && slope.is_finite() {
+                let _ = writeln!(
+                    md,
+                    "- {}: the physical limit's log-log slope against dofs {slope:.2} over all levels ({fine:.2} over the finest three).",
+                    st.id(),
+                );
+            }
+        }
     }
     let _ = writeln!(md, "\n## Physical limit (`physical_limit.csv`)\n");
     let _ = write!(
@@ -941,11 +977,64 @@ fn write_all(
            the physical limit on the footing, while on Hertz (a few dozen conditions) it is \
            within a factor 2 of it. Only a sparse factorization of Lemke's basis (K bordered by \
            the basic conditions, updated by Schur complements) instead of its dense inverse \
-           would change the O(m s).\n",
+           would change the O(m s).\n\
+         - {slope_target}\n",
         reach = fast_reach(rows, skips),
+        slope_target = slope_target(&limit_slopes, &slopes),
     );
     write_atomic(&out.join("README.md"), md.as_bytes()).map_err(io)?;
     Ok(())
+}
+
+/// Whether the issue's slope target ([`SLOPE_TARGET`]) and its target of at most
+/// [`LIMIT_FACTOR_TARGET`] times the physical limit can both hold on the footing's levels: the
+/// limit itself, (k + 1) solves per increment for k active conditions (about proportional to the
+/// dofs), grows faster. `limits`: per study the limit's slope over all levels and the finest
+/// three, and [`ratio_slope_bound`] of its levels for [`LIMIT_FACTOR_TARGET`].
+fn slope_target(
+    limits: &[(Study, f64, f64, f64)],
+    variants: &[(Study, Variant, f64, f64)],
+) -> String {
+    let Some(&(_, limit, limit_fine, gap)) = limits.iter().find(|l| l.0 == Study::Footing) else {
+        return "The physical limit of the footing was not measured.".to_string();
+    };
+    let fine = |s: f64| {
+        if s.is_finite() {
+            format!(", {s:.2} over the finest three")
+        } else {
+            String::new()
+        }
+    };
+    let newton = variants
+        .iter()
+        .find(|v| v.0 == Study::Footing && v.1 == Variant::Newton)
+        .map_or(String::new(), |v| {
+            format!(
+                " (`newton`, which factors a sparse tangent per iteration instead: {:.2}{})",
+                v.2,
+                fine(v.3)
+            )
+        });
+    let bound = limit - gap;
+    let verdict = if bound > SLOPE_TARGET {
+        format!(
+            ": the targets \"within {LIMIT_FACTOR_TARGET}x of the limit\" and \"slope at most \
+             {SLOPE_TARGET}\" cannot both be met on these levels"
+        )
+    } else {
+        format!(", which does not exclude a slope of {SLOPE_TARGET} on these levels")
+    };
+    format!(
+        "The physical limit of the footing grows with slope {limit:.2} over all levels{}: its \
+         k + 1 solves per increment grow with the active conditions k, about proportional to the \
+         dofs, times the cost of one solve, which grows with the dofs too. A variant between 1 \
+         and {LIMIT_FACTOR_TARGET} times the limit on each of these levels has a least-squares \
+         slope over them within {gap:.2} of the limit's (the steepest ratio that stays in that \
+         band at these dofs), so at least {bound:.2}{verdict}. A variant that forms a column \
+         of M for every active condition costs at least the limit's solves; only a method that \
+         never forms M can grow more slowly{newton}.",
+        fine(limit_fine)
+    )
 }
 
 /// How far `fast` got on the footing's levels, against the study's finest level (the issue's
@@ -1118,6 +1207,39 @@ mod tests {
             conditions: 0,
             reason: reason.to_string(),
         }
+    }
+
+    /// The steepest ratio between 1 and c is the step at the mean of ln x; a steady ratio from 1
+    /// to c is less steep.
+    #[test]
+    fn ratio_slope_bound_is_the_steepest_band_limited_ratio() {
+        // ln x = 0, 1, 2, 3 (mean 1.5, sum of squares 5): the step ln c above the mean has
+        // slope ln c (0.5 + 1.5) / 5, and a straight ratio from 1 to c has the smaller ln c / 3.
+        let x: Vec<f64> = (0..4).map(|k| (k as f64).exp()).collect();
+        let c: f64 = 3.0;
+        let bound = ratio_slope_bound(&x, c);
+        assert!((bound - c.ln() * 2.0 / 5.0).abs() < 1e-14, "{bound}");
+        let step: Vec<f64> = [1.0, 1.0, c, c].to_vec();
+        assert!((loglog_slope(&x, &step) - bound).abs() < 1e-14);
+        let straight: Vec<f64> = (0..4).map(|k| c.powf(k as f64 / 3.0)).collect();
+        assert!(loglog_slope(&x, &straight) < bound);
+    }
+
+    /// The verdict on the two targets follows the bound: excluded when the limit's slope less the
+    /// band's steepest ratio is above the slope target, not excluded otherwise.
+    #[test]
+    fn slope_target_says_whether_the_targets_exclude_each_other() {
+        let newton = [(Study::Footing, Variant::Newton, 1.88, 1.37)];
+        let steep = slope_target(&[(Study::Footing, 2.12, 1.97, 0.31)], &newton);
+        assert!(steep.contains("so at least 1.81: the targets"), "{steep}");
+        assert!(steep.contains("cannot both be met") && steep.contains("1.88, 1.37 over"));
+        let flat = slope_target(&[(Study::Footing, 1.8, f64::NAN, 1.0)], &[]);
+        assert!(
+            flat.contains("so at least 0.80, which does not exclude"),
+            "{flat}"
+        );
+        assert!(!flat.contains("NaN"), "{flat}");
+        assert!(slope_target(&[], &newton).contains("not measured"));
     }
 
     /// The README's sentence on how far `fast` got names the real reason it stopped short of the
