@@ -183,8 +183,8 @@ fn variant(scene: &Scene, phi: f64, polygon: Polygon, psi: f64, pattern: Option<
 pub const RAY_CUTS: usize = 2;
 
 /// The reach target: a P-delta curve goes on to at least this many times the first-yield
-/// settlement (no step of the run fails before). Checked on every associated inscribed run and
-/// every psi = 0 run (`reach_shortfall_*`).
+/// settlement (no step of the run fails before). Checked on every run of the study, associated
+/// (both polygons and the psi = 0 runs' twins) and psi = 0 (`reach_shortfall_*`).
 const REACH_TARGET: f64 = 20.0;
 
 /// How far a run's reach (settlement of its last solved increment over the first-yield
@@ -766,17 +766,23 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         }
         let twin = non.as_ref().map_or(f64::NAN, |(_, t)| t.capacity);
         summary.push(&[phi, nc, ins.capacity, cir.capacity, mid, nonv, twin, cs]);
-        let last = ins.curve.last().map_or(0.0, |p| p.0) * b;
-        out.quantity(
-            &format!("settlement_over_first_yield_{tag}"),
-            last / ins.first_yield,
-            "1",
-        );
-        out.quantity(
-            &format!("reach_shortfall_{tag}"),
-            reach_shortfall(last / ins.first_yield),
-            "1",
-        );
+        // The reach of every associated run: both polygons, and the psi = 0 run's twin.
+        let twin_run = non.as_ref().map(|(_, t)| (t, "_twin"));
+        for (r, suffix) in [(&ins, ""), (&cir, "_circumscribed")]
+            .into_iter()
+            .chain(twin_run)
+        {
+            out.quantity(
+                &format!("settlement_over_first_yield_{tag}{suffix}"),
+                r.reach(b),
+                "1",
+            );
+            out.quantity(
+                &format!("reach_shortfall_{tag}{suffix}"),
+                reach_shortfall(r.reach(b)),
+                "1",
+            );
+        }
         if phi == 0.0 {
             main_history = ins.history.clone();
         }
