@@ -479,6 +479,18 @@ fn write_all(
             })
             .map_or(f64::NAN, |r| r.result.wall)
     };
+    // "lo to hi": the range of `fast`'s wall time over the physical limit on a study's levels.
+    let fast_over_limit = |st: Study| {
+        let (lo, hi) = limits
+            .iter()
+            .filter(|l| l.study == st)
+            .map(|l| wall_of(st, Variant::Fast, l.level) / l.limit.total())
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            });
+        format!("{lo:.2} to {hi:.2}")
+    };
     for l in limits {
         let t = l.limit.total();
         let _ = write!(
@@ -978,13 +990,16 @@ fn write_all(
            has active planes, and each pivot costs O(m s) (m conditions in the LCP, s basic \
            multipliers, both growing with the plastic zone), so the time grows with between the \
            square and the cube of the dofs (slopes above). The same cost keeps `fast` well above \
-           the physical limit on the footing, while on Hertz (a few dozen conditions) it is \
-           within a factor 2 of it. Only a sparse factorization of Lemke's basis (K bordered by \
+           the physical limit on the footing ({footing_range} times it over the levels), while on \
+           Hertz (a few dozen conditions) it is {hertz_range} times it (the limit's own time varies \
+           with the state of the machine about as much as the runs' do). Only a sparse factorization of Lemke's basis (K bordered by \
            the basic conditions, updated by Schur complements) instead of its dense inverse \
            would change the O(m s).\n\
          - {slope_target}\n",
         reach = fast_reach(rows, skips),
         slope_target = slope_target(&limit_slopes, &slopes),
+        footing_range = fast_over_limit(Study::Footing),
+        hertz_range = fast_over_limit(Study::Hertz),
     );
     write_atomic(&out.join("README.md"), md.as_bytes()).map_err(io)?;
     Ok(())
