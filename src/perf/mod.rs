@@ -28,15 +28,15 @@ use std::time::Instant;
 /// predicted to take longer is skipped. 400 s admits the footing's level 6 (6,023 dofs) for
 /// `newton` with room for the machine's timing noise (300 s admitted it in one study, 264 s,
 /// and skipped it in the next, predicted 311 s after its level 5 took 115 s instead of 95 s;
-/// it took 326 s in the committed study), and keeps their share of the study to about 13
-/// minutes.
+/// it took 326 and 362 s in the two studies since), and keeps their share of the study to about
+/// 12 minutes.
 pub const BUDGET_S: f64 = 400.0;
 /// Per-run time budget (s) of `fast`, the suite's own path, set so that its growth is measured
 /// beyond the comparison variants' levels: the footing's level 7 (11,846 dofs) is expected to
 /// take 8 minutes, level 8 (24,143 dofs, the "at least 20,000") about an hour. Measured
-/// in the committed study: level 7 took 607 s, and level 8, predicted at 4,502 s from levels 6
-/// and 7 (see `predict`), was skipped; the study took 26 minutes. (In the study before, 511 s
-/// and a prediction of 3,637 s.)
+/// in the committed study: level 7 took 786 s, and level 8, predicted at 8,828 s from levels 6
+/// and 7 (see `predict`), was skipped; the study took 28 minutes. Over four studies on this
+/// machine level 7 took 511 to 786 s and level 8 was predicted at 3,637 to 8,828 s.
 pub const FAST_BUDGET_S: f64 = 3600.0;
 
 /// The per-run time budget of a variant.
