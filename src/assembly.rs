@@ -1,13 +1,15 @@
 //! The dof map, the stiffness K (assembled once from triplets, factorized once with faer's
-//! sparse Cholesky; a nonsymmetric Newton tangent by its sparse LU) and the condition system C,
+//! sparse Cholesky; a Newton tangent on K's sparsity, a nonsymmetric one by its sparse LU) and the condition system C,
 //! Phi, U, d of one increment (paper eq. 42-46).
 
 use crate::point::Point;
 use faer::prelude::*;
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
 use nalgebra::DMatrix;
+use std::borrow::Cow;
+use std::sync::{Arc, OnceLock};
 
 /// Global dofs split into free ones (unknowns) and constrained ones (prescribed).
 #[derive(Debug, Clone)]
@@ -67,7 +69,7 @@ pub enum StiffnessError {
     /// K is not positive definite on the free dofs: a rigid-body mode is not restrained.
     #[error("the stiffness is not positive definite on the free dofs: the model has an unrestrained rigid-body mode (add supports, or contact elements that carry it) [{0}]")]
     NotPositiveDefinite(String),
-    /// A nonsymmetric matrix ([`Stiffness::assemble_unsymmetric`]) is singular.
+    /// A nonsymmetric matrix ([`Stiffness::reassemble`]) is singular.
     #[error("the matrix is singular on the free dofs [{0}]")]
     Singular(String),
     /// No free dofs.
@@ -88,76 +90,156 @@ pub struct Stiffness {
     /// K_ff, both triangles stored.
     pub k: SparseColMat<usize, f64>,
     factor: Factor,
+    /// The sparsity of K_ff and its symbolic factorizations, shared with every matrix assembled
+    /// on the same points ([`Stiffness::reassemble`]).
+    pattern: Arc<Pattern>,
 }
 
-/// sum_i ke(i, point_i) over the points' free dofs, both triangles stored (duplicates summed).
-fn assemble_matrix(
-    points: &[Point],
-    map: &DofMap,
-    ke: impl Fn(usize, &Point) -> DMatrix<f64>,
-) -> Result<SparseColMat<usize, f64>, StiffnessError> {
-    if map.nfree == 0 {
-        return Err(StiffnessError::Empty);
-    }
-    let mut trip = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        let ke = ke(i, p);
-        for (a, &ga) in p.dofs.iter().enumerate() {
+/// The sparsity of sum_i ke_i over a set of points on a dof map (both triangles, one entry per
+/// pair of free dofs of a point), the order in which the points' entries are summed into its
+/// values, and its symbolic factorizations (Cholesky at once, LU when first asked for). It
+/// depends only on the points' dofs, so a Newton tangent on the same points reuses it: no
+/// triplet sort and no fill-reducing ordering per iteration.
+struct Pattern {
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: Argsort<usize>,
+    llt: SymbolicLlt<usize>,
+    lu: OnceLock<SymbolicLu<usize>>,
+}
+
+/// The free-dof pairs (row, column) of every point's matrix, in the order of [`entries`].
+fn pairs(points: &[Point], map: &DofMap) -> Vec<Pair<usize, usize>> {
+    let mut out = Vec::new();
+    for p in points {
+        for &ga in &p.dofs {
             let Some(fa) = map.free[ga] else { continue };
-            for (b, &gb) in p.dofs.iter().enumerate() {
+            for &gb in &p.dofs {
                 if let Some(fb) = map.free[gb] {
-                    trip.push(Triplet::new(fa, fb, ke[(a, b)]));
+                    out.push(Pair::new(fa, fb));
                 }
             }
         }
     }
-    let n = map.nfree;
-    SparseColMat::try_new_from_triplets(n, n, &trip)
-        .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))
+    out
+}
+
+/// The entries ke(i, point_i)(a, b) over the free-dof pairs of every point, in the order of
+/// [`pairs`] (duplicates are summed by the pattern).
+fn entries<'a>(
+    points: &'a [Point],
+    map: &DofMap,
+    ke: impl Fn(usize, &'a Point) -> Cow<'a, DMatrix<f64>>,
+) -> Vec<f64> {
+    let mut out = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        let ke = ke(i, p);
+        for (a, &ga) in p.dofs.iter().enumerate() {
+            if map.free[ga].is_none() {
+                continue;
+            }
+            for (b, &gb) in p.dofs.iter().enumerate() {
+                if map.free[gb].is_some() {
+                    out.push(ke[(a, b)]);
+                }
+            }
+        }
+    }
+    out
+}
+
+impl Pattern {
+    /// The pattern of the points on the map, with its symbolic Cholesky.
+    fn new(points: &[Point], map: &DofMap) -> Result<Self, StiffnessError> {
+        if map.nfree == 0 {
+            return Err(StiffnessError::Empty);
+        }
+        let n = map.nfree;
+        let not_pd = |e| StiffnessError::NotPositiveDefinite(format!("{e:?}"));
+        let (symbolic, argsort) =
+            SymbolicSparseColMat::try_new_from_indices(n, n, &pairs(points, map))
+                .map_err(|e| not_pd(format!("{e:?}")))?;
+        let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower)
+            .map_err(|e| not_pd(format!("{e:?}")))?;
+        Ok(Pattern {
+            symbolic,
+            argsort,
+            llt,
+            lu: OnceLock::new(),
+        })
+    }
+
+    /// The matrix with these summed entries ([`entries`]): the one `try_new_from_triplets`
+    /// builds from the same triplets, bit for bit.
+    fn matrix(&self, entries: &[f64]) -> SparseColMat<usize, f64> {
+        SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, entries)
+            .expect("one entry per pair of the pattern")
+    }
+
+    /// The symbolic LU, made on first use.
+    fn lu(&self) -> Result<SymbolicLu<usize>, StiffnessError> {
+        if let Some(s) = self.lu.get() {
+            return Ok(s.clone());
+        }
+        let s = SymbolicLu::try_new(self.symbolic.as_ref())
+            .map_err(|e| StiffnessError::Singular(format!("{e:?}")))?;
+        Ok(self.lu.get_or_init(|| s).clone())
+    }
 }
 
 impl Stiffness {
     /// Assembles K_ff = sum w B^T D B over the points and factorizes it.
     pub fn assemble(points: &[Point], map: DofMap) -> Result<Self, StiffnessError> {
-        Self::assemble_with(points, map, |_, p| p.stiffness())
+        let pattern = Arc::new(Pattern::new(points, &map)?);
+        Self::factorize(pattern, map, points, |_, p| Cow::Owned(p.stiffness()), true)
     }
 
-    /// Assembles and factorizes sum_i ke(i, point_i) over the points, each a symmetric matrix on
-    /// the point's dofs (e.g. a tangent w B^T D_t B, [`crate::newton`]).
-    pub fn assemble_with(
-        points: &[Point],
-        map: DofMap,
-        ke: impl Fn(usize, &Point) -> DMatrix<f64>,
+    /// Assembles and factorizes sum_i ke(i, point_i) over the points K was assembled from, each
+    /// a matrix on the point's dofs (e.g. a tangent w B^T D_t B, [`crate::newton`]), on K's map
+    /// and with K's sparsity and symbolic factorizations: Cholesky when the matrices are
+    /// `symmetric`, else faer's sparse LU with partial pivoting (the consistent tangent of
+    /// non-associated flow or friction).
+    ///
+    /// # Panics
+    /// If `points` do not have the dofs of K's points.
+    pub fn reassemble<'a>(
+        &self,
+        points: &'a [Point],
+        ke: impl Fn(usize, &'a Point) -> Cow<'a, DMatrix<f64>>,
+        symmetric: bool,
     ) -> Result<Self, StiffnessError> {
-        let k = assemble_matrix(points, &map, ke)?;
-        let not_pd = |e| StiffnessError::NotPositiveDefinite(format!("{e:?}"));
-        let symbolic = SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(not_pd)?;
-        let llt = Llt::try_new_with_symbolic(symbolic, k.as_ref(), Side::Lower)
-            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
+        Self::factorize(
+            self.pattern.clone(),
+            self.map.clone(),
+            points,
+            ke,
+            symmetric,
+        )
+    }
+
+    fn factorize<'a>(
+        pattern: Arc<Pattern>,
+        map: DofMap,
+        points: &'a [Point],
+        ke: impl Fn(usize, &'a Point) -> Cow<'a, DMatrix<f64>>,
+        symmetric: bool,
+    ) -> Result<Self, StiffnessError> {
+        let k = pattern.matrix(&entries(points, &map, ke));
+        let factor = if symmetric {
+            Factor::Llt(
+                Llt::try_new_with_symbolic(pattern.llt.clone(), k.as_ref(), Side::Lower)
+                    .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?,
+            )
+        } else {
+            Factor::Lu(Box::new(
+                Lu::try_new_with_symbolic(pattern.lu()?, k.as_ref())
+                    .map_err(|e| StiffnessError::Singular(format!("{e:?}")))?,
+            ))
+        };
         Ok(Stiffness {
             map,
             k,
-            factor: Factor::Llt(llt),
-        })
-    }
-
-    /// [`Stiffness::assemble_with`] for per-point matrices that need not be symmetric (the
-    /// consistent tangent of non-associated flow or friction, [`crate::newton`]), factorized
-    /// by faer's sparse LU with partial pivoting.
-    pub fn assemble_unsymmetric(
-        points: &[Point],
-        map: DofMap,
-        ke: impl Fn(usize, &Point) -> DMatrix<f64>,
-    ) -> Result<Self, StiffnessError> {
-        let k = assemble_matrix(points, &map, ke)?;
-        let singular = |e| StiffnessError::Singular(format!("{e:?}"));
-        let symbolic = SymbolicLu::try_new(k.symbolic()).map_err(singular)?;
-        let lu = Lu::try_new_with_symbolic(symbolic, k.as_ref())
-            .map_err(|e| StiffnessError::Singular(format!("{e:?}")))?;
-        Ok(Stiffness {
-            map,
-            k,
-            factor: Factor::Lu(Box::new(lu)),
+            factor,
+            pattern,
         })
     }
 
@@ -213,9 +295,9 @@ impl Stiffness {
 
 /// f += sum_i ke(i, point_i) u_i over the points, u_i the values of the global vector u on point
 /// i's dofs (e.g. K du_c for prescribed increments du_c); points where u_i = 0 are skipped.
-pub fn add_products(
-    points: &[Point],
-    ke: impl Fn(usize, &Point) -> DMatrix<f64>,
+pub fn add_products<'a>(
+    points: &'a [Point],
+    ke: impl Fn(usize, &'a Point) -> Cow<'a, DMatrix<f64>>,
     u: &[f64],
     f: &mut [f64],
 ) {
@@ -224,7 +306,7 @@ pub fn add_products(
         if ul.iter().all(|&x| x == 0.0) {
             continue;
         }
-        let ku = ke(i, p) * ul;
+        let ku = ke(i, p).as_ref() * ul;
         for (k, &g) in p.dofs.iter().enumerate() {
             f[g] += ku[k];
         }
@@ -371,4 +453,67 @@ pub fn dot_free(row: &SparseVec, map: &DofMap, x: &[f64]) -> f64 {
     row.iter()
         .filter_map(|&(g, v)| map.free[g].map(|f| v * x[f]))
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::point::Origin;
+    use nalgebra::DVector;
+
+    /// Two 1D springs, dof 0 grounded and 0-1: K = [[2k, -k], [-k, k]] with k = 3.
+    fn springs() -> Vec<Point> {
+        let point = |dofs: Vec<usize>, b: &[f64]| Point {
+            dofs,
+            b: DMatrix::from_row_slice(1, b.len(), b),
+            d: DMatrix::from_element(1, 1, 3.0),
+            weight: 1.0,
+            stress: DVector::zeros(1),
+            law: None,
+            origin: Origin::Continuum {
+                element: 0,
+                gauss: 0,
+            },
+            position: [0.0, 0.0],
+        };
+        vec![point(vec![0], &[1.0]), point(vec![0, 1], &[-1.0, 1.0])]
+    }
+
+    fn dense(s: &Stiffness) -> Vec<f64> {
+        (0..2)
+            .flat_map(|i| s.apply(&[f64::from(u8::from(i == 0)), f64::from(u8::from(i == 1))]))
+            .collect()
+    }
+
+    /// A matrix reassembled on K's pattern is K's own (same entries, same solve); a tangent
+    /// that halves the second spring gives [[4.5, -1.5], [-1.5, 1.5]] by hand, solved by
+    /// Cholesky and by LU alike: x = K_t^-1 (1, 0) = (1/3, 1/3).
+    #[test]
+    fn reassembly_reuses_the_pattern_and_factors_both_ways() {
+        let points = springs();
+        let k = Stiffness::assemble(&points, DofMap::new(2, &[])).unwrap();
+        assert_eq!(dense(&k), [6.0, -3.0, -3.0, 3.0]);
+        let same = k
+            .reassemble(&points, |_, p| Cow::Owned(p.stiffness()), true)
+            .unwrap();
+        assert_eq!(dense(&same), dense(&k));
+        assert_eq!(same.solve(&[1.0, 0.0]), k.solve(&[1.0, 0.0]));
+        let half = DMatrix::from_element(1, 1, 1.5);
+        let tangent = |i: usize, p: &Point| {
+            if i == 1 {
+                Cow::Owned(p.stiffness_with(&half))
+            } else {
+                Cow::Owned(p.stiffness())
+            }
+        };
+        for symmetric in [true, false] {
+            let kt = k.reassemble(&points, tangent, symmetric).unwrap();
+            assert_eq!(dense(&kt), [4.5, -1.5, -1.5, 1.5]);
+            let x = kt.solve(&[1.0, 0.0]);
+            assert!(
+                x.iter().all(|v| (v - 1.0 / 3.0).abs() < 1e-15),
+                "{x:?} ({symmetric})"
+            );
+        }
+    }
 }

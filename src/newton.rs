@@ -23,7 +23,7 @@
 //!
 //! For associated flow (b = a, t symmetric) D_t is symmetric and K_t is factored by the sparse
 //! Cholesky of [`Stiffness`]; for non-associated flow and frictional contact (b != a) it is
-//! not, and K_t is factored by faer's sparse LU ([`Stiffness::assemble_unsymmetric`]). Exact
+//! not, and K_t is factored by faer's sparse LU ([`Stiffness::reassemble`]). Exact
 //! contacts (U = 0, no return mapping) are refused with a message.
 //!
 //! Each increment starts with a predictor from the converged state (its tangent, the prescribed
@@ -48,6 +48,7 @@ use crate::stepping::Analysis;
 use faer::Mat;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
+use std::borrow::Cow;
 
 /// How Newton increments are solved. Defaults live here.
 #[derive(Debug, Clone)]
@@ -208,6 +209,14 @@ impl ReturnMapping {
     ) -> Result<Projection, LcpStatus> {
         let b = &self.block;
         let q = &b.d - &b.c * point.gather(du) - &b.u * &b.shift;
+        // An elastic trial (q >= 0) projects to z = 0: Lemke's trivial case, without its solve.
+        if q.iter().all(|&x| x >= 0.0) {
+            let z = DVector::zeros(q.len());
+            return Ok(Projection {
+                dl: &z - &b.shift,
+                z,
+            });
+        }
         self.lcp.q.copy_from_slice(q.as_slice());
         let sol = solve_lemke(&self.lcp, lemke);
         if sol.status != LcpStatus::Solved {
@@ -325,7 +334,7 @@ impl Analysis {
         })
     }
 
-    /// Every point's consistent tangent D_t at an iterate (None: elastic, D). With
+    /// Every point's consistent tangent D_t at an iterate (None: elastic, D_t = D). With
     /// `converged_set` the sets are those of the converged state instead of the iterate's: open
     /// contacts, and the plastic conditions active in the last increment.
     fn newton_tangents(
@@ -354,6 +363,11 @@ impl Analysis {
                 proj.z.iter().map(|&z| z > 0.0).collect()
             };
             offset += set.len();
+            if !set.contains(&true) {
+                // Elastic: D_t = D, whose w B^T D B is kept ([`Analysis::tangent_stiffness`]).
+                tangents.push(None);
+                continue;
+            }
             let d = consistent_tangent(p, &set)
                 .ok_or_else(|| format!("the active block of {} is singular", self.describe(i)))?;
             tangents.push(Some(d));
@@ -362,25 +376,41 @@ impl Analysis {
     }
 
     /// K_t = sum w B^T D_t B on the free dofs, factored: Cholesky when it is `symmetric`,
-    /// else LU.
+    /// else LU. On K's sparsity and symbolic factorizations ([`Stiffness::reassemble`]), with
+    /// the elastic points' w B^T D B computed once per analysis.
     fn newton_factor(
         &self,
         tangents: &[Option<DMatrix<f64>>],
         symmetric: bool,
     ) -> Result<Stiffness, String> {
-        let (points, map) = (&self.model.points, self.stiffness.map.clone());
-        let k = if symmetric {
-            Stiffness::assemble_with(points, map, tangent_stiffness(tangents))
-        } else {
-            Stiffness::assemble_unsymmetric(points, map, tangent_stiffness(tangents))
-        };
-        k.map_err(|e| match e {
-            StiffnessError::NotPositiveDefinite(s) => {
-                format!("the consistent tangent is not positive definite ({s})")
-            }
-            StiffnessError::Singular(s) => format!("the consistent tangent is singular ({s})"),
-            StiffnessError::Empty => e.to_string(),
-        })
+        self.stiffness
+            .reassemble(
+                &self.model.points,
+                self.tangent_stiffness(tangents),
+                symmetric,
+            )
+            .map_err(|e| match e {
+                StiffnessError::NotPositiveDefinite(s) => {
+                    format!("the consistent tangent is not positive definite ({s})")
+                }
+                StiffnessError::Singular(s) => format!("the consistent tangent is singular ({s})"),
+                StiffnessError::Empty => e.to_string(),
+            })
+    }
+
+    /// The per-point stiffness w B^T D_t B of a set of tangents (None: the elastic w B^T D B,
+    /// computed on first use and kept: a point's B, D and w do not change).
+    fn tangent_stiffness<'a>(
+        &'a self,
+        tangents: &'a [Option<DMatrix<f64>>],
+    ) -> impl Fn(usize, &'a Point) -> Cow<'a, DMatrix<f64>> + 'a {
+        let elastic = self
+            .elastic_stiffness
+            .get_or_init(|| self.model.points.iter().map(Point::stiffness).collect());
+        move |i, p| match &tangents[i] {
+            Some(d) => Cow::Owned(p.stiffness_with(d)),
+            None => Cow::Borrowed(&elastic[i]),
+        }
     }
 
     /// One Newton increment to load factor `to` (the same load and prescribed displacements as
@@ -478,7 +508,7 @@ impl Analysis {
         let mut kdu = vec![0.0; self.model.ndof];
         add_products(
             &self.model.points,
-            tangent_stiffness(&tangents),
+            self.tangent_stiffness(&tangents),
             &du_c,
             &mut kdu,
         );
@@ -667,17 +697,6 @@ fn backtracking(
         trial = evaluate(&shifted(alpha))?;
     }
     Ok((shifted(alpha), trial))
-}
-
-/// The per-point stiffness w B^T D_t B of a set of tangents (None: w B^T D B).
-fn tangent_stiffness(
-    tangents: &[Option<DMatrix<f64>>],
-) -> impl Fn(usize, &Point) -> DMatrix<f64> + '_ {
-    |i, p| {
-        tangents[i]
-            .as_ref()
-            .map_or_else(|| p.stiffness(), |d| p.stiffness_with(d))
-    }
 }
 
 /// base + alpha x on the free dofs.

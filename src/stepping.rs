@@ -8,8 +8,10 @@ use crate::assembly::{add_products, dot_free, Conditions, DofMap, Stiffness, Sti
 use crate::lcp::{LcpStatus, LemkeSettings};
 use crate::model::Model;
 use crate::reduction::{solve_increment, ColumnCache, LcpStrategy};
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
+use std::borrow::Cow;
+use std::sync::OnceLock;
 
 /// What [`Analysis::step_with`] calls for every LCP solved: (pass, the LCP with M in full, its
 /// solution).
@@ -230,6 +232,8 @@ pub struct Analysis {
     columns: ColumnCache,
     /// The last increment's multipliers: the screening's predictor.
     predictor: Predictor,
+    /// Per point: w B^T D B, made on first use by [`crate::newton`]'s tangents.
+    pub(crate) elastic_stiffness: OnceLock<Vec<DMatrix<f64>>>,
 }
 
 /// dl of the last increment of the LCP path (per condition) and that increment's load step:
@@ -300,6 +304,7 @@ impl Analysis {
             active: Vec::new(),
             columns: ColumnCache::default(),
             predictor: Predictor::default(),
+            elastic_stiffness: OnceLock::new(),
         })
     }
 
@@ -408,7 +413,12 @@ impl Analysis {
         let du_c = self.prescribed_increment(to);
         // q = F_ext(n+1) - F_int(n) - K_fc du_c on the free dofs.
         let mut rhs = self.internal_force();
-        add_products(&self.model.points, |_, p| p.stiffness(), &du_c, &mut rhs);
+        add_products(
+            &self.model.points,
+            |_, p| Cow::Owned(p.stiffness()),
+            &du_c,
+            &mut rhs,
+        );
         // The increment's force level at every dof, reactions included: the scale of the
         // equilibrium certificate where q itself is at round-off
         // ([`crate::reduction::equilibrium_residual`]).
