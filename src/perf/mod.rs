@@ -24,13 +24,16 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Per-run time budget (s) of the comparison variants (`paper`, `newton`, `pdas`): a run
-/// predicted to take longer is skipped. 400 s admits the footing's level 6 (6,023 dofs) for
-/// `newton` with room for the machine's timing noise (300 s admitted it in one study, 264 s,
-/// and skipped it in the next, predicted 311 s after its level 5 took 115 s instead of 95 s;
-/// it took 326 and 362 s in the two studies since), and keeps their share of the study to about
-/// 12 minutes.
+/// Per-run time budget (s) of the comparison variants `paper` and `pdas`: a run predicted to
+/// take longer is skipped. It keeps their share of the study to a few minutes (`pdas` stops
+/// after the footing's level 5, 3,041 dofs: level 6 is predicted at about 1,000 s).
 pub const BUDGET_S: f64 = 400.0;
+/// Per-run time budget (s) of `newton`, the conventional method of the issue's comparison, set
+/// so that it runs the footing up to the study's finest level (24,143 dofs, the issue's "at
+/// least 20,000"), predicted at about 2,000 s from levels 6 and 7 once its tangents were
+/// reassembled on K's sparsity (before, level 6 alone took 326 to 362 s and level 7 was never
+/// run).
+pub const NEWTON_BUDGET_S: f64 = 3600.0;
 /// Per-run time budget (s) of `fast`, the suite's own path, set so that its growth is measured
 /// beyond the comparison variants' levels: the footing's level 7 (11,846 dofs) is expected to
 /// take 8 minutes, level 8 (24,143 dofs, the issue's "at least 20,000") about an hour. Measured
@@ -41,10 +44,10 @@ pub const FAST_BUDGET_S: f64 = 3600.0;
 
 /// The per-run time budget of a variant.
 fn budget_s(variant: Variant) -> f64 {
-    if variant == Variant::Fast {
-        FAST_BUDGET_S
-    } else {
-        BUDGET_S
+    match variant {
+        Variant::Fast => FAST_BUDGET_S,
+        Variant::Newton => NEWTON_BUDGET_S,
+        Variant::Paper | Variant::Pdas => BUDGET_S,
     }
 }
 /// Memory budget for the paper variant's dense matrices (bytes): M, Lemke's column-major copy of
@@ -682,8 +685,9 @@ fn write_all(
            and all increments. Runs under {REPEAT_BELOW_S} s are repeated 3 times and the median \
            is kept; longer runs are timed once. Single-threaded (`faer::Par::Seq`, one run at a \
            time) on a 2-core machine shared with other work: timings are +-30 %.\n\
-         - Per-run budget {BUDGET_S} s ({FAST_BUDGET_S} s for `fast`, whose growth the study \
-           measures up to the finest footing level): a variant is skipped at a level when the time \
+         - Per-run budget {BUDGET_S} s for `paper` and `pdas`, {FAST_BUDGET_S} s for `fast` and \
+           {NEWTON_BUDGET_S} s for `newton`, whose growth the study measures up to the finest \
+           footing level: a variant is skipped at a level when the time \
            extrapolated from its two previous levels (log-log; a stopped run counts with its \
            time up to the failure) exceeds it, or (paper) when its \
            dense matrices (3 m^2 + n m doubles) exceed {:.0} GB; once skipped, every finer level \
@@ -813,6 +817,7 @@ fn write_all(
             );
         }
         if st == Study::Footing {
+            let _ = writeln!(md, "{}", finest_level(rows, skips));
             let first = |v: Variant| {
                 rows.iter()
                     .filter(|r| r.study == st && r.variant == v)
@@ -1056,16 +1061,9 @@ fn slope_target(
     )
 }
 
-/// How far `fast` got on the footing's levels, against the study's finest level (the issue's
-/// at least 20,000 dofs).
-fn fast_reach(rows: &[Row], skips: &[Skip]) -> String {
-    let finest = rows
-        .iter()
-        .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
-        .filter(|r| r.result.failure.is_none())
-        .map(|r| (r.result.dofs, r.result.wall))
-        .max_by_key(|r| r.0);
-    let study_finest = skips
+/// The dofs of the study's finest footing level (run or skipped).
+fn footing_finest_dofs(rows: &[Row], skips: &[Skip]) -> usize {
+    skips
         .iter()
         .filter(|k| k.study == Study::Footing)
         .map(|k| k.dofs)
@@ -1075,11 +1073,48 @@ fn fast_reach(rows: &[Row], skips: &[Skip]) -> String {
                 .map(|r| r.result.dofs),
         )
         .max()
-        .unwrap_or(0);
+        .unwrap_or(0)
+}
+
+/// Which variants completed the study's finest footing level (the issue's at least 20,000
+/// dofs), with their time and error.
+fn finest_level(rows: &[Row], skips: &[Skip]) -> String {
+    let dofs = footing_finest_dofs(rows, skips);
+    let done: Vec<String> = rows
+        .iter()
+        .filter(|r| r.study == Study::Footing && r.result.dofs == dofs)
+        .filter(|r| r.result.failure.is_none())
+        .map(|r| {
+            format!(
+                "`{}` in {:.1} s (error {:.3e})",
+                r.variant.name(),
+                r.result.wall,
+                r.result.error
+            )
+        })
+        .collect();
+    let done = if done.is_empty() {
+        "no variant".to_string()
+    } else {
+        done.join(", ")
+    };
+    format!("- prandtl-footing: the study's finest level ({dofs} dofs) completed by {done}.")
+}
+
+/// How far `fast` got on the footing's levels, against the study's finest level (the issue's
+/// at least 20,000 dofs).
+fn fast_reach(rows: &[Row], skips: &[Skip]) -> String {
+    let finest = rows
+        .iter()
+        .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
+        .filter(|r| r.result.failure.is_none())
+        .map(|r| (r.result.dofs, r.result.wall))
+        .max_by_key(|r| r.0);
+    let study_finest = footing_finest_dofs(rows, skips);
     match finest {
         Some((dofs, wall)) if dofs == study_finest => format!(
             "`fast` finishes the footing's finest level ({dofs} free dofs) in {wall:.0} s (its \
-             budget is {FAST_BUDGET_S} s, the other variants' {BUDGET_S} s), but"
+             budget is {FAST_BUDGET_S} s), but"
         ),
         Some((dofs, _)) => {
             // Why the next level has no completed run: its skip, or the run that stopped.
@@ -1259,6 +1294,24 @@ mod tests {
         );
         assert!(!flat.contains("NaN"), "{flat}");
         assert!(slope_target(&[], &newton).contains("not measured"));
+    }
+
+    /// The finest level's line lists the variants that completed it, and says so when none did
+    /// (a stopped run and a run on a coarser level do not count).
+    #[test]
+    fn finest_level_lists_the_variants_that_completed_it() {
+        let mut newton = fast_row(200, None);
+        newton.variant = Variant::Newton;
+        let rows = [fast_row(100, None), fast_row(200, Some("ray")), newton];
+        assert_eq!(
+            finest_level(&rows, &[fast_skip(150, "predicted")]),
+            "- prandtl-footing: the study's finest level (200 dofs) completed by `newton` in 12.0 s \
+             (error 0.000e0)."
+        );
+        assert_eq!(
+            finest_level(&rows[..2], &[fast_skip(300, "predicted")]),
+            "- prandtl-footing: the study's finest level (300 dofs) completed by no variant."
+        );
     }
 
     /// The README's sentence on how far `fast` got names the real reason it stopped short of the
