@@ -1,6 +1,7 @@
-//! The dof map, the stiffness K (assembled once from triplets, factorized once with faer's
-//! sparse Cholesky; a Newton tangent on K's sparsity, a nonsymmetric one by its sparse LU) and the condition system C,
-//! Phi, U, d of one increment (paper eq. 42-46).
+//! The dof map, the stiffness K (assembled once from per-point matrices, factorized once with
+//! faer's sparse Cholesky; a Newton tangent is assembled on K's sparsity and symbolic
+//! factorization, a nonsymmetric one factored by sparse LU) and the condition system C, Phi, U,
+//! d of one increment (paper eq. 42-46).
 
 use crate::point::Point;
 use faer::prelude::*;
@@ -83,7 +84,8 @@ enum Factor {
     Lu(Box<Lu<usize, f64>>),
 }
 
-/// K on the free dofs, with its Cholesky factor (symbolic once, numeric once).
+/// K on the free dofs with its factor: Cholesky (symbolic once, numeric once), or the sparse LU
+/// of a nonsymmetric Newton tangent ([`Stiffness::reassemble`]).
 pub struct Stiffness {
     /// The dof map.
     pub map: DofMap,
@@ -99,7 +101,9 @@ pub struct Stiffness {
 /// pair of free dofs of a point), the order in which the points' entries are summed into its
 /// values, and its symbolic factorizations (Cholesky at once, LU when first asked for). It
 /// depends only on the points' dofs, so a Newton tangent on the same points reuses it: no
-/// triplet sort and no fill-reducing ordering per iteration.
+/// triplet sort and no fill-reducing ordering per iteration. It costs one index per free-dof
+/// pair of every point (the argsort) besides the symbolic factors, whether or not a tangent is
+/// ever assembled.
 struct Pattern {
     symbolic: SymbolicSparseColMat<usize>,
     argsort: Argsort<usize>,
@@ -107,24 +111,28 @@ struct Pattern {
     lu: OnceLock<SymbolicLu<usize>>,
 }
 
-/// The free-dof pairs (row, column) of every point's matrix, in the order of [`entries`].
-fn pairs(points: &[Point], map: &DofMap) -> Vec<Pair<usize, usize>> {
-    let mut out = Vec::new();
-    for p in points {
-        for &ga in &p.dofs {
-            let Some(fa) = map.free[ga] else { continue };
-            for &gb in &p.dofs {
-                if let Some(fb) = map.free[gb] {
-                    out.push(Pair::new(fa, fb));
-                }
-            }
-        }
-    }
-    out
+/// The free-dof pairs of a point's matrix in the order of assembly: (a, b) its local dofs and
+/// (fa, fb) their free indices.
+fn free_pairs<'a>(
+    p: &'a Point,
+    map: &'a DofMap,
+) -> impl Iterator<Item = ((usize, usize), Pair<usize, usize>)> + 'a {
+    let free = |(a, &g): (usize, &usize)| map.free[g].map(|f| (a, f));
+    p.dofs
+        .iter()
+        .enumerate()
+        .filter_map(free)
+        .flat_map(move |(a, fa)| {
+            p.dofs
+                .iter()
+                .enumerate()
+                .filter_map(free)
+                .map(move |(b, fb)| ((a, b), Pair::new(fa, fb)))
+        })
 }
 
 /// The entries ke(i, point_i)(a, b) over the free-dof pairs of every point, in the order of
-/// [`pairs`] (duplicates are summed by the pattern).
+/// the pattern's pairs ([`free_pairs`]; duplicates are summed by the pattern).
 fn entries<'a>(
     points: &'a [Point],
     map: &DofMap,
@@ -133,16 +141,7 @@ fn entries<'a>(
     let mut out = Vec::new();
     for (i, p) in points.iter().enumerate() {
         let ke = ke(i, p);
-        for (a, &ga) in p.dofs.iter().enumerate() {
-            if map.free[ga].is_none() {
-                continue;
-            }
-            for (b, &gb) in p.dofs.iter().enumerate() {
-                if map.free[gb].is_some() {
-                    out.push(ke[(a, b)]);
-                }
-            }
-        }
+        out.extend(free_pairs(p, map).map(|((a, b), _)| ke[(a, b)]));
     }
     out
 }
@@ -154,12 +153,14 @@ impl Pattern {
             return Err(StiffnessError::Empty);
         }
         let n = map.nfree;
-        let not_pd = |e| StiffnessError::NotPositiveDefinite(format!("{e:?}"));
-        let (symbolic, argsort) =
-            SymbolicSparseColMat::try_new_from_indices(n, n, &pairs(points, map))
-                .map_err(|e| not_pd(format!("{e:?}")))?;
+        let pairs: Vec<Pair<usize, usize>> = points
+            .iter()
+            .flat_map(|p| free_pairs(p, map).map(|(_, pair)| pair))
+            .collect();
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
         let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower)
-            .map_err(|e| not_pd(format!("{e:?}")))?;
+            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
         Ok(Pattern {
             symbolic,
             argsort,
@@ -169,10 +170,10 @@ impl Pattern {
     }
 
     /// The matrix with these summed entries ([`entries`]): the one `try_new_from_triplets`
-    /// builds from the same triplets, bit for bit.
-    fn matrix(&self, entries: &[f64]) -> SparseColMat<usize, f64> {
+    /// builds from the same triplets, bit for bit. Fails only when out of memory.
+    fn matrix(&self, entries: &[f64]) -> Result<SparseColMat<usize, f64>, StiffnessError> {
         SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, entries)
-            .expect("one entry per pair of the pattern")
+            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))
     }
 
     /// The symbolic LU, made on first use.
@@ -199,8 +200,11 @@ impl Stiffness {
     /// `symmetric`, else faer's sparse LU with partial pivoting (the consistent tangent of
     /// non-associated flow or friction).
     ///
+    /// `points` must be those K was assembled from (the Newton path passes
+    /// `Analysis::model.points`): the entries are summed into K's pattern in K's order.
+    ///
     /// # Panics
-    /// If `points` do not have the dofs of K's points.
+    /// If `points` have another number of free-dof pairs than K's points (faer's check).
     pub fn reassemble<'a>(
         &self,
         points: &'a [Point],
@@ -223,7 +227,7 @@ impl Stiffness {
         ke: impl Fn(usize, &'a Point) -> Cow<'a, DMatrix<f64>>,
         symmetric: bool,
     ) -> Result<Self, StiffnessError> {
-        let k = pattern.matrix(&entries(points, &map, ke));
+        let k = pattern.matrix(&entries(points, &map, ke))?;
         let factor = if symmetric {
             Factor::Llt(
                 Llt::try_new_with_symbolic(pattern.llt.clone(), k.as_ref(), Side::Lower)
@@ -458,30 +462,20 @@ pub fn dot_free(row: &SparseVec, map: &DofMap, x: &[f64]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::point::Origin;
-    use nalgebra::DVector;
 
     /// Two 1D springs, dof 0 grounded and 0-1: K = [[2k, -k], [-k, k]] with k = 3.
     fn springs() -> Vec<Point> {
-        let point = |dofs: Vec<usize>, b: &[f64]| Point {
-            dofs,
-            b: DMatrix::from_row_slice(1, b.len(), b),
-            d: DMatrix::from_element(1, 1, 3.0),
-            weight: 1.0,
-            stress: DVector::zeros(1),
-            law: None,
-            origin: Origin::Continuum {
-                element: 0,
-                gauss: 0,
-            },
-            position: [0.0, 0.0],
-        };
-        vec![point(vec![0], &[1.0]), point(vec![0, 1], &[-1.0, 1.0])]
+        vec![
+            Point::spring(vec![0], &[1.0], 3.0),
+            Point::spring(vec![0, 1], &[-1.0, 1.0], 3.0),
+        ]
     }
 
+    /// K's columns K e_0, K e_1, one after the other.
     fn dense(s: &Stiffness) -> Vec<f64> {
-        (0..2)
-            .flat_map(|i| s.apply(&[f64::from(u8::from(i == 0)), f64::from(u8::from(i == 1))]))
+        [[1.0, 0.0], [0.0, 1.0]]
+            .iter()
+            .flat_map(|e| s.apply(e))
             .collect()
     }
 

@@ -13,7 +13,8 @@
 //! ```
 //!
 //! i.e. v = -f(s) >= 0: the closest-point projection onto a piecewise-linear surface (in the D^-1
-//! norm), with a vertex handled by two active planes. It is solved by the crate's Lemke.
+//! norm), with a vertex handled by two active planes. It is solved by the crate's Lemke (an
+//! elastic trial, q >= 0, is its trivial solution z = 0 and needs no solve).
 //! The global residual R(du) = F_ext(n+1) - sum w B^T s(du) on the free dofs is driven to zero
 //! with the consistent tangent of every point's return mapping (active set A = {z > 0}):
 //!
@@ -176,6 +177,8 @@ impl NewtonRecord {
 pub struct ReturnMapping {
     block: PointBlock,
     lcp: Lcp,
+    /// Every entry of the LCP's M (the point's U) is finite.
+    finite_m: bool,
 }
 
 /// A point's return-mapped multipliers.
@@ -196,7 +199,12 @@ impl ReturnMapping {
             m: Mat::from_fn(p, p, |i, j| block.u[(i, j)]),
             q: vec![0.0; p],
         };
-        Some(ReturnMapping { block, lcp })
+        let finite_m = block.u.iter().all(|x| x.is_finite());
+        Some(ReturnMapping {
+            block,
+            lcp,
+            finite_m,
+        })
     }
 
     /// Projects the trial of the global displacement increment `du`: solves
@@ -209,8 +217,9 @@ impl ReturnMapping {
     ) -> Result<Projection, LcpStatus> {
         let b = &self.block;
         let q = &b.d - &b.c * point.gather(du) - &b.u * &b.shift;
-        // An elastic trial (q >= 0) projects to z = 0: Lemke's trivial case, without its solve.
-        if q.iter().all(|&x| x >= 0.0) {
+        // An elastic trial (finite q >= 0, finite M) projects to z = 0: Lemke's trivial case,
+        // without its solve; anything else (a NaN, an infinity) goes to Lemke, which reports it.
+        if self.finite_m && q.iter().all(|&x| x >= 0.0 && x.is_finite()) {
             let z = DVector::zeros(q.len());
             return Ok(Projection {
                 dl: &z - &b.shift,

@@ -68,6 +68,25 @@ pub struct Point {
 }
 
 impl Point {
+    /// A linear elastic point with one strain component e = b . u over `dofs` and s = k e, weight
+    /// 1, without a law: a spring between two dofs (b = (-1, 1)) or from one dof to the ground
+    /// (b = (1)), the one-line models of the unit tests.
+    pub fn spring(dofs: Vec<usize>, b: &[f64], k: f64) -> Point {
+        Point {
+            b: DMatrix::from_row_slice(1, b.len(), b),
+            dofs,
+            d: DMatrix::from_element(1, 1, k),
+            weight: 1.0,
+            stress: DVector::zeros(1),
+            law: None,
+            origin: Origin::Continuum {
+                element: 0,
+                gauss: 0,
+            },
+            position: [0.0, 0.0],
+        }
+    }
+
     /// Number of conditions the point emits.
     pub fn conditions(&self) -> usize {
         self.law.as_ref().map_or(0, |l| l.a.nrows())

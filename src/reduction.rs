@@ -309,27 +309,13 @@ pub fn equilibrium_residual(
 mod tests {
     use super::*;
     use crate::assembly::DofMap;
-    use crate::point::{Origin, Point};
-    use nalgebra::{DMatrix, DVector};
+    use crate::point::Point;
 
     /// A spring of stiffness k from dof 0 to dof 1 (dof 0 also grounded with k): K = [[2k, -k], [-k, k]].
     fn stiffness(k: f64) -> Stiffness {
-        let point = |dofs: Vec<usize>, b: DMatrix<f64>| Point {
-            dofs,
-            b,
-            d: DMatrix::from_element(1, 1, k),
-            weight: 1.0,
-            stress: DVector::zeros(1),
-            law: None,
-            origin: Origin::Continuum {
-                element: 0,
-                gauss: 0,
-            },
-            position: [0.0, 0.0],
-        };
         let points = [
-            point(vec![0], DMatrix::from_element(1, 1, 1.0)),
-            point(vec![0, 1], DMatrix::from_row_slice(1, 2, &[-1.0, 1.0])),
+            Point::spring(vec![0], &[1.0], k),
+            Point::spring(vec![0, 1], &[-1.0, 1.0], k),
         ];
         Stiffness::assemble(&points, DofMap::new(2, &[])).unwrap()
     }

@@ -13,7 +13,6 @@ use epcontact::model::Model;
 use epcontact::point::{Origin, Point};
 use epcontact::scene::Scene;
 use epcontact::stepping::{Analysis, SolverSettings};
-use nalgebra::{DMatrix, DVector};
 use rstest::rstest;
 use std::path::Path;
 
@@ -25,19 +24,7 @@ fn close(a: f64, b: f64, scale: f64) -> bool {
 
 /// A linear spring of stiffness k on one dof (to the ground).
 fn spring(dof: usize, k: f64) -> Point {
-    Point {
-        dofs: vec![dof],
-        b: DMatrix::from_element(1, 1, 1.0),
-        d: DMatrix::from_element(1, 1, k),
-        weight: 1.0,
-        stress: DVector::zeros(1),
-        law: None,
-        origin: Origin::Continuum {
-            element: 0,
-            gauss: 0,
-        },
-        position: [0.0, 0.0],
-    }
+    Point::spring(vec![dof], &[1.0], k)
 }
 
 /// A contact element of node (0, 1) against the ground y = 0 (n = +y).
