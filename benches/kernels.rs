@@ -1,5 +1,7 @@
 //! Criterion benchmarks of the solver's kernels (`cargo bench --bench kernels`), short runs:
-//! assembly of K, its sparse Cholesky factorization (symbolic + numeric, and numeric alone),
+//! assembly of K (from triplets, in full with its factorization, and reassembled on K's kept
+//! sparsity and symbolic factorization as a Newton tangent is), its sparse Cholesky
+//! factorization (symbolic + numeric, and numeric alone),
 //! Lemke on LCPs of m = 200..500 (random SPD ones and the largest LCP of a real footing run in
 //! that range; the pivot count is in the benchmark's name, so time / pivots is the cost per
 //! pivot), the primal-dual active-set predictor + warm Lemke on the same LCPs, and the column
@@ -19,6 +21,7 @@ use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Mat, Side};
 use rand::{Rng, SeedableRng};
+use std::borrow::Cow;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::Duration;
@@ -126,6 +129,13 @@ fn kernels(c: &mut Criterion) {
         b.iter(|| Stiffness::assemble(&model.points, map.clone()).expect("K"))
     });
     let stiff = Stiffness::assemble(&model.points, map.clone()).expect("K");
+    g.bench_function(format!("stiffness_reassemble_numeric_{n}dofs"), |b| {
+        b.iter(|| {
+            stiff
+                .reassemble(&model.points, |_, p| Cow::Owned(p.stiffness()), true)
+                .expect("K")
+        })
+    });
     for cols in [1usize, 50, 200] {
         let rhs = Mat::from_fn(n, cols, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
         g.bench_function(format!("columns_kinv_phi_{cols}cols_{n}dofs"), |b| {
