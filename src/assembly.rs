@@ -76,6 +76,10 @@ pub enum StiffnessError {
     /// No free dofs.
     #[error("the model has no free degrees of freedom")]
     Empty,
+    /// faer could not allocate the sparse matrix or its symbolic factorization (the only error
+    /// of these steps: the indices are in range by construction).
+    #[error("out of memory building the sparse stiffness on the free dofs [{0}]")]
+    OutOfMemory(String),
 }
 
 /// The factor of K: Cholesky for a symmetric K, LU for a nonsymmetric one.
@@ -157,10 +161,11 @@ impl Pattern {
             .iter()
             .flat_map(|p| free_pairs(p, map).map(|(_, pair)| pair))
             .collect();
+        let oom = |e: String| StiffnessError::OutOfMemory(e);
         let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
-            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
+            .map_err(|e| oom(format!("{e:?}")))?;
         let llt = SymbolicLlt::try_new(symbolic.as_ref(), Side::Lower)
-            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))?;
+            .map_err(|e| oom(format!("{e:?}")))?;
         Ok(Pattern {
             symbolic,
             argsort,
@@ -173,7 +178,7 @@ impl Pattern {
     /// builds from the same triplets, bit for bit. Fails only when out of memory.
     fn matrix(&self, entries: &[f64]) -> Result<SparseColMat<usize, f64>, StiffnessError> {
         SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, entries)
-            .map_err(|e| StiffnessError::NotPositiveDefinite(format!("{e:?}")))
+            .map_err(|e| StiffnessError::OutOfMemory(format!("{e:?}")))
     }
 
     /// The symbolic LU, made on first use.
@@ -182,7 +187,7 @@ impl Pattern {
             return Ok(s.clone());
         }
         let s = SymbolicLu::try_new(self.symbolic.as_ref())
-            .map_err(|e| StiffnessError::Singular(format!("{e:?}")))?;
+            .map_err(|e| StiffnessError::OutOfMemory(format!("{e:?}")))?;
         Ok(self.lu.get_or_init(|| s).clone())
     }
 }

@@ -403,7 +403,7 @@ impl Analysis {
                     format!("the consistent tangent is not positive definite ({s})")
                 }
                 StiffnessError::Singular(s) => format!("the consistent tangent is singular ({s})"),
-                StiffnessError::Empty => e.to_string(),
+                StiffnessError::Empty | StiffnessError::OutOfMemory(_) => e.to_string(),
             })
     }
 
@@ -930,6 +930,51 @@ mod tests {
             -footing.iter().map(|&n| r[2 * n + 1]).sum::<f64>()
         };
         (scene, model, load)
+    }
+
+    /// A tangent reassembled on K's pattern is, bit for bit, the matrix faer builds from the
+    /// same triplets anew (what every Newton iteration did before the pattern was kept), on the
+    /// coarse footing's T10 mesh with a tangent D / 2 at half of the points (any per-point
+    /// matrices test the summation order), and with no tangent it is K itself.
+    #[test]
+    fn reassembled_tangent_is_the_triplet_matrix_bit_for_bit() {
+        let (_, model, _) = coarse_footing();
+        let an = Analysis::new(model).unwrap();
+        let points = &an.model.points;
+        let half = points.len() / 2;
+        let tangents: Vec<Option<DMatrix<f64>>> = (0..points.len())
+            .map(|i| (i >= half).then(|| &points[i].d * 0.5))
+            .collect();
+        let kt = an.newton_factor(&tangents, true).unwrap();
+        let map = &an.stiffness.map;
+        let mut trip = Vec::new();
+        for (i, p) in points.iter().enumerate() {
+            let ke = tangents[i]
+                .as_ref()
+                .map_or_else(|| p.stiffness(), |d| p.stiffness_with(d));
+            for (a, &ga) in p.dofs.iter().enumerate() {
+                let Some(fa) = map.free[ga] else { continue };
+                for (b, &gb) in p.dofs.iter().enumerate() {
+                    if let Some(fb) = map.free[gb] {
+                        trip.push(faer::sparse::Triplet::new(fa, fb, ke[(a, b)]));
+                    }
+                }
+            }
+        }
+        let n = map.nfree;
+        let fresh = faer::sparse::SparseColMat::try_new_from_triplets(n, n, &trip).unwrap();
+        let bits = |m: &faer::sparse::SparseColMat<usize, f64>| -> Vec<u64> {
+            m.val().iter().map(|x| x.to_bits()).collect()
+        };
+        assert_eq!(kt.k.symbolic().row_idx(), fresh.symbolic().row_idx());
+        assert_eq!(bits(&kt.k), bits(&fresh));
+        assert_ne!(
+            bits(&kt.k),
+            bits(&an.stiffness.k),
+            "the tangent differs from K"
+        );
+        let elastic = an.newton_factor(&vec![None; points.len()], true).unwrap();
+        assert_eq!(bits(&elastic.k), bits(&an.stiffness.k));
     }
 
     /// |F_int - F_ext|_inf on the free dofs over max(|F_ext|_inf, |reactions|_inf): Newton's
