@@ -12,6 +12,7 @@
 //! w = (r - M shift) + M z.
 
 use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
+use crate::lcp::lemke_bordered::{solve_lemke_bordered, Structure};
 use crate::lcp::{
     restart_on_ray, solve_lemke_continued, solve_lemke_warm, Columns, LazyColumns, Lcp,
     LcpSolution, LcpStatus, LcpView, LemkeSettings, RayReport,
@@ -50,6 +51,10 @@ pub struct LcpStrategy<'a> {
     pub restarts: usize,
     /// Form a column of M only when the solver reads it (else all of M before the solve).
     pub lazy_columns: bool,
+    /// Hold Lemke's basis as the sparse factor of its bordered block
+    /// ([`crate::lcp::lemke_bordered`]) for LCPs of at least this many rows with a symmetric
+    /// condition system (None: always the dense inverse).
+    pub bordered_from: Option<usize>,
 }
 
 /// The columns K^-1 Phi_c of conditions c (free dofs), kept across the passes and increments of
@@ -234,6 +239,18 @@ pub fn solve_increment(
                 q: qz.clone(),
             };
             crate::lcp::pdas::solve_pdas_lemke(&dense, settings, Some(guess), iterations).0
+        }
+        _ if strategy.bordered_from.is_some_and(|from| k >= from)
+            && Structure { stiff, cs, incl }.is_symmetric() =>
+        {
+            match solve_lemke_bordered(&Structure { stiff, cs, incl }, view, settings, guess) {
+                Ok(sol) => sol,
+                Err(spent) => {
+                    let mut sol = solve_lemke_warm(view, settings, guess);
+                    sol.pivots += spent;
+                    sol
+                }
+            }
         }
         Some((old_rows, basis)) => solve_lemke_continued(view, settings, basis, old_rows, guess),
         None => solve_lemke_warm(view, settings, guess),

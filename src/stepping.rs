@@ -17,6 +17,13 @@ use std::sync::OnceLock;
 /// solution).
 pub type EachLcp<'a> = dyn FnMut(usize, &crate::lcp::Lcp, &crate::lcp::LcpSolution) + 'a;
 
+/// Rows of an LCP from which Lemke's basis is held as the sparse factor of its bordered block
+/// ([`SolverSettings::bordered_basis_from`]). Measured on the footing study (same pivots and
+/// answers either way): level 4 (LCPs up to about 1,300 rows) 3.0 s bordered against 1.5 s dense;
+/// level 6 (up to about 5,000 rows) 41.5 s against 76 to 87 s; level 5 (up to about 2,600) about
+/// even.
+pub const BORDERED_BASIS_FROM: usize = 2000;
+
 /// How increments are solved. Defaults live here.
 #[derive(Debug, Clone)]
 pub struct SolverSettings {
@@ -62,6 +69,12 @@ pub struct SolverSettings {
     pub screen_per_block: usize,
     /// Maximum number of screen-solve-check passes per increment.
     pub max_passes: usize,
+    /// Hold Lemke's basis as the sparse Cholesky of K bordered by the basic conditions
+    /// ([`crate::lcp::lemke_bordered`]) instead of a dense inverse, for LCPs of at least this
+    /// many rows of a symmetric condition system (associated flow, frictionless contact); None:
+    /// always the dense inverse (the paper's way). Any end of that path other than a certified
+    /// solution falls back to the dense path from the same guess.
+    pub bordered_basis_from: Option<usize>,
     /// Lemke restarts with other covering vectors after a ray of a non-PSD M (non-associated
     /// flow, friction), where the ray of d = 1 proves nothing ([`crate::lcp::restart_on_ray`]).
     /// Each restart is a cold solve. Measured on the psi = 0, phi = 30 footing (validation
@@ -105,6 +118,7 @@ impl Default for SolverSettings {
             predictor_iterations: 0,
             screen_per_block: 1,
             max_passes: 50,
+            bordered_basis_from: Some(BORDERED_BASIS_FROM),
             covering_restarts: 3,
             ray_cuts: 0,
             feasibility_tolerance: 1e-9,
@@ -491,6 +505,7 @@ impl Analysis {
                     },
                     restarts: settings.covering_restarts,
                     lazy_columns: settings.lazy_columns,
+                    bordered_from: settings.bordered_basis_from,
                 },
                 &mut self.columns,
                 previous.as_ref().map(|(pi, ps)| (pi.as_slice(), ps)),

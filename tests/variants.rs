@@ -7,22 +7,27 @@
 
 use epcontact::perf::runs::{build, level_scene, Solver, Study, Variant};
 use epcontact::scene::Scene;
-use epcontact::stepping::Analysis;
+use epcontact::stepping::{Analysis, SolverSettings};
 use std::path::Path;
 
 /// The state after the study scene's schedule at cell scale `s` with `variant`: displacements
 /// and the stress of every point, one after the other.
 fn final_state(study: Study, s: f64, variant: Variant) -> (Vec<f64>, Vec<f64>) {
+    let Solver::Lcp(settings) = variant.solver() else {
+        panic!("{} is not an LCP variant", variant.name());
+    };
+    final_state_with(study, s, &settings)
+}
+
+/// [`final_state`] with the given settings.
+fn final_state_with(study: Study, s: f64, settings: &SolverSettings) -> (Vec<f64>, Vec<f64>) {
     let path = Path::new("reference").join(study.id()).join("scene.toml");
     let scene = level_scene(&Scene::read(&path).expect("scene"), study, s);
     let (model, _) = build(&scene, &path, study).expect("model");
     let mut an = Analysis::new(model).expect("analysis");
-    let Solver::Lcp(settings) = variant.solver() else {
-        panic!("{} is not an LCP variant", variant.name());
-    };
     for &f in &scene.load.factors {
-        let rec = an.step(f, &settings);
-        assert!(rec.ok(), "{} {}: {rec:?}", study.id(), variant.name());
+        let rec = an.step(f, settings);
+        assert!(rec.ok(), "{}: {rec:?}", study.id());
     }
     let stress = an
         .model
@@ -44,18 +49,41 @@ fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
+/// Asserts that `settings` give `paper`'s final displacements and stresses to 1e-9.
+fn assert_as_paper(study: Study, s: f64, settings: &SolverSettings) {
+    let (u_paper, s_paper) = final_state(study, s, Variant::Paper);
+    let (u, stress) = final_state_with(study, s, settings);
+    let du = relative_difference(&u_paper, &u);
+    let ds = relative_difference(&s_paper, &stress);
+    assert!(
+        du <= 1e-9 && ds <= 1e-9,
+        "{} x{s}: u {du:e}, stress {ds:e}",
+        study.id()
+    );
+}
+
 #[test]
 fn fast_gives_the_paper_variants_displacements_and_stresses() {
+    let Solver::Lcp(fast) = Variant::Fast.solver() else {
+        panic!("fast is an LCP variant");
+    };
     // The study's coarsest footing (104 dofs, plastic to collapse) and Hertz level (contact).
     for (study, s) in [(Study::Footing, 0.25), (Study::Hertz, 0.25)] {
-        let (u_paper, s_paper) = final_state(study, s, Variant::Paper);
-        let (u_fast, s_fast) = final_state(study, s, Variant::Fast);
-        let du = relative_difference(&u_paper, &u_fast);
-        let ds = relative_difference(&s_paper, &s_fast);
-        assert!(
-            du <= 1e-9 && ds <= 1e-9,
-            "{}: u {du:e}, stress {ds:e}",
-            study.id()
-        );
+        assert_as_paper(study, s, &fast);
+    }
+}
+
+/// `fast` with Lemke's basis held as the sparse factor of its bordered block on every LCP
+/// (`bordered_basis_from` = 0; the default uses it from 2,000 rows, above the study's coarse
+/// levels) gives `paper`'s displacements and stresses to the same 1e-9 on the footing
+/// (associated flow, C = Phi^T: every LCP takes that path, `lcp::lemke_bordered`).
+#[test]
+fn the_bordered_basis_gives_the_paper_variants_displacements_and_stresses() {
+    let bordered = SolverSettings {
+        bordered_basis_from: Some(0),
+        ..SolverSettings::default()
+    };
+    for s in [0.25, 0.5] {
+        assert_as_paper(Study::Footing, s, &bordered);
     }
 }

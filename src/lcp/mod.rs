@@ -4,8 +4,10 @@
 //! [`crate::reduction`] forms it). This module owns the problem type, the certificate computed
 //! from the original data (never from a tableau) and the solvers.
 
+pub mod bordered;
 pub mod certificate;
 pub mod lemke;
+pub mod lemke_bordered;
 pub mod pdas;
 
 pub use certificate::Certificate;

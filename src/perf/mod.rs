@@ -646,8 +646,12 @@ fn write_all(
            Lemke reads it, i.e. for the guessed set and the variables that enter the basis \
            (`formed_columns` in `screening.csv`); K^-1 Phi columns kept across passes and \
            increments; warm start from the last active set; a later screening pass continues \
-           Lemke from the last pass's final basis, extended by the added conditions). Both use \
-           the same Lemke, which stores only the \
+           Lemke from the last pass's final basis, extended by the added conditions; from \
+           {bordered} rows on, an LCP of a symmetric condition system, C = Phi^T as on this \
+           footing, holds Lemke's basis as the sparse Cholesky of K bordered by the basic \
+           conditions, updated by Schur complements and refactored every {refactor} changes, \
+           so that a pivot costs about one sparse solve: `lcp::lemke_bordered`). Below that \
+           (and in `paper`) Lemke stores only the \
            columns of B^-1 that are not unit vectors (those of the basic z's and z0), so a pivot \
            costs O(m s) for s stored columns; `pdas` = `fast` with \
            `predictor_iterations: {pdas}`: each screened LCP is first solved by the primal-dual \
@@ -706,6 +710,8 @@ fn write_all(
         levels(Study::Hertz, quick),
         DENSE_BUDGET_BYTES / 1e9,
         pdas = runs::PDAS_ITERATIONS,
+        bordered = crate::stepping::BORDERED_BASIS_FROM,
+        refactor = crate::lcp::lemke_bordered::REFACTOR_CHANGES,
         ntol = newton.tolerance,
         nmax = newton.max_iterations,
         ncuts = newton.cuts,
@@ -995,14 +1001,14 @@ fn write_all(
            collapse on every footing level of the T10 mesh, graded toward the footing edge, and \
            never reached the footing's 0.5 % error.\n\
          - {reach} every increment's Lemke path has about as many pivots as the plastic zone \
-           has active planes, and each pivot costs O(m s) (m conditions in the LCP, s basic \
-           multipliers, both growing with the plastic zone), so the time grows with between the \
-           square and the cube of the dofs (slopes above). The same cost keeps `fast` well above \
-           the physical limit on the footing ({footing_range} times it over the levels), while on \
-           Hertz (a few dozen conditions) it is {hertz_range} times it (the limit's own time varies \
-           with the state of the machine about as much as the runs' do). Only a sparse factorization of Lemke's basis (K bordered by \
-           the basic conditions, updated by Schur complements) instead of its dense inverse \
-           would change the O(m s).\n\
+           has active planes. With the dense inverse each pivot costs O(m s) (m conditions in \
+           the LCP, s basic multipliers, both growing with the plastic zone); with the bordered \
+           sparse basis, which the footing's larger LCPs use, it costs about one sparse solve \
+           with K bordered by the s basic conditions (its tied ratio tests a few more), so \
+           `fast` stays above the physical limit, which pays one pair of triangular solves per \
+           active condition and increment in blocks ({footing_range} times it over the footing \
+           levels); on Hertz (a few dozen conditions) it is {hertz_range} times it (the limit's \
+           own time varies with the state of the machine about as much as the runs' do).\n\
          - {slope_target}\n",
         reach = fast_reach(rows, skips),
         slope_target = slope_target(&limit_slopes, &slopes),

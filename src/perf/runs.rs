@@ -76,6 +76,7 @@ impl Variant {
                 warm_start: false,
                 cache_columns: false,
                 lazy_columns: false,
+                bordered_basis_from: None,
                 ..SolverSettings::default()
             }),
             Variant::Fast => Solver::Lcp(SolverSettings::default()),

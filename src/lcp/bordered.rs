@@ -1,0 +1,597 @@
+//! The bordered sparse form of a principal block of the reduced LCP: what
+//! [`super::lemke_bordered`] holds Lemke's basis in, instead of a dense inverse.
+//!
+//! For a symmetric condition system (C = Phi^T and U symmetric: associated flow, frictionless
+//! contact), M_ZZ = U_ZZ - Phi_Z^T K^-1 Phi_Z (eq. 45 with du eliminated) is the Schur complement
+//! of K in
+//!
+//! A_Z = [[K, Phi_Z], [Phi_Z^T, U_ZZ]].
+//!
+//! With K positive definite, A_Z is positive definite exactly when M_ZZ is, so one sparse
+//! Cholesky of A_Z solves M_ZZ x = r: [y; x] = A_Z^-1 [0; r], where y = -K^-1 Phi_Z x is the
+//! displacement x causes. The other rows of M Z x then cost one sparse product,
+//! M_NZ x = U_NZ x + Phi_N^T y, instead of the O(m s) of a dense inverse.
+//!
+//! Measured on the footing's final basis (a throwaway driver, not kept):
+//!
+//! | level | dofs | basic z | numeric Cholesky of A_Z | one solve | pair of K solves | dense pivot |
+//! |---|---|---|---|---|---|---|
+//! | 5 | 3,041 | 1,648 | 3.8 to 6.3 ms | 0.42 ms | 0.32 ms | 1.4 ms |
+//! | 7 | 11,846 | 5,799 | 12.2 ms (symbolic 15.4 ms) | 2.0 ms | 2.1 ms | 20.4 ms |
+//!
+//! (Level 7 was timed on the pattern of A_Z with U_ZZ replaced by a large diagonal; level 5 on
+//! A_Z itself, whose Cholesky reproduced M_ZZ x = r to 8e-10 relative.) faer's general sparse LU
+//! of the bordered matrix is 2 to 5 times slower per solve (level 7: numeric 153 ms, solve
+//! 11.1 ms), so the Cholesky is the factorization used.
+//!
+//! Z changes by one condition per pivot: [`Updated`] keeps a reference factor and solves through
+//! the Schur complement of the added and removed conditions.
+
+use crate::assembly::{Conditions, Stiffness};
+use faer::prelude::*;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Mat, Side};
+
+/// Why A_Z could not be formed or factored.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum BorderedError {
+    /// A row of C is not the transpose of its column of Phi (non-associated flow, friction),
+    /// or U is not symmetric on Z: A_Z is not symmetric.
+    #[error("condition {0}: C is not Phi^T (or U not symmetric), so the bordered matrix is not symmetric")]
+    NotSymmetric(usize),
+    /// M_ZZ is not positive definite (a collapse mechanism among the basic conditions).
+    #[error("the bordered matrix is not positive definite (M_ZZ is singular or indefinite): {0}")]
+    NotPositiveDefinite(String),
+    /// faer could not allocate the matrix or its factor.
+    #[error("out of memory forming or factoring the bordered matrix: {0}")]
+    OutOfMemory(String),
+}
+
+/// Relative asymmetry of U accepted as rounding: |U_ij - U_ji| <= U_SYMMETRY max |U| of the block.
+pub const U_SYMMETRY: f64 = 1e-12;
+
+/// True when condition c's row of U equals its column to [`U_SYMMETRY`].
+pub fn u_symmetric(cs: &Conditions, block_of: &[usize], c: usize) -> bool {
+    let b = &cs.blocks[block_of[c]];
+    let scale = b.u.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    (b.start..b.start + b.len).all(|c2| {
+        (cs.u_entry(block_of, c, c2) - cs.u_entry(block_of, c2, c)).abs() <= U_SYMMETRY * scale
+    })
+}
+
+/// A_Z for the conditions `z` (indices into the condition system), with its sparse Cholesky.
+pub struct Bordered {
+    n: usize,
+    a: SparseColMat<usize, f64>,
+    llt: Llt<usize, f64>,
+}
+
+impl Bordered {
+    /// Forms A_Z on the free dofs of `stiff` and factors it.
+    pub fn new(stiff: &Stiffness, cs: &Conditions, z: &[usize]) -> Result<Self, BorderedError> {
+        let map = &stiff.map;
+        let n = map.nfree;
+        let k = stiff.k.as_ref();
+        let (cp, ri, v) = (k.col_ptr(), k.row_idx(), k.val());
+        let mut t = Vec::with_capacity(k.compute_nnz() + 40 * z.len());
+        for j in 0..n {
+            t.extend((cp[j]..cp[j + 1]).map(|p| Triplet::new(ri[p], j, v[p])));
+        }
+        let block_of = cs.block_index();
+        let mut pos = vec![usize::MAX; cs.len()];
+        for (a, &c) in z.iter().enumerate() {
+            pos[c] = a;
+        }
+        for (a, &c) in z.iter().enumerate() {
+            if cs.c[c] != cs.phi[c] {
+                return Err(BorderedError::NotSymmetric(c));
+            }
+            for &(g, x) in &cs.phi[c] {
+                if let Some(f) = map.free[g] {
+                    t.push(Triplet::new(f, n + a, x));
+                    t.push(Triplet::new(n + a, f, x));
+                }
+            }
+            if !u_symmetric(cs, &block_of, c) {
+                return Err(BorderedError::NotSymmetric(c));
+            }
+            let b = &cs.blocks[block_of[c]];
+            for c2 in (b.start..b.start + b.len).filter(|&c2| pos[c2] != usize::MAX) {
+                let u = 0.5 * (cs.u_entry(&block_of, c, c2) + cs.u_entry(&block_of, c2, c));
+                t.push(Triplet::new(n + a, n + pos[c2], u));
+            }
+        }
+        let size = n + z.len();
+        let oom = |e: String| BorderedError::OutOfMemory(e);
+        let a = SparseColMat::<usize, f64>::try_new_from_triplets(size, size, &t)
+            .map_err(|e| oom(format!("{e:?}")))?;
+        let symbolic =
+            SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| oom(format!("{e:?}")))?;
+        let llt = Llt::try_new_with_symbolic(symbolic, a.as_ref(), Side::Lower)
+            .map_err(|e| BorderedError::NotPositiveDefinite(format!("{e:?}")))?;
+        Ok(Bordered { n, a, llt })
+    }
+
+    /// x with M_ZZ x = r and y = -K^-1 Phi_Z x, after one step of iterative refinement on A_Z. (the tests' check of the solve paths).
+    #[cfg(test)]
+    pub fn solve(&self, r: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let size = self.a.nrows();
+        let x = self.solve_full(Mat::from_fn(size, 1, |i, _| {
+            if i < self.n {
+                0.0
+            } else {
+                r[i - self.n]
+            }
+        }));
+        let y = (0..self.n).map(|i| x[(i, 0)]).collect();
+        let xz = (self.n..size).map(|i| x[(i, 0)]).collect();
+        (xz, y)
+    }
+
+    /// A_Z^-1 rhs, after one step of iterative refinement. (the tests' check of the solve paths).
+    #[cfg(test)]
+    fn solve_full(&self, rhs: Mat<f64>) -> Mat<f64> {
+        let x = self.solve_unrefined(rhs.clone());
+        let res = self.solve_unrefined(&rhs - &self.a * &x);
+        x + res
+    }
+
+    /// A_Z^-1 rhs from the factor alone.
+    fn solve_unrefined(&self, mut rhs: Mat<f64>) -> Mat<f64> {
+        self.llt.solve_in_place(rhs.as_mut());
+        rhs
+    }
+}
+
+/// One change of Z against the factored reference Z0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Change {
+    /// A condition outside Z0 entered Z.
+    Added(usize),
+    /// A condition of Z0 left Z.
+    Removed(usize),
+}
+
+impl Change {
+    fn added(self) -> Option<usize> {
+        match self {
+            Change::Added(j) => Some(j),
+            Change::Removed(_) => None,
+        }
+    }
+}
+
+/// A_Z for a set Z that differs from a factored reference Z0 by added and removed conditions,
+/// solved through the Schur complement of the changes (a Lemke pivot changes Z by one
+/// condition; refactor when the changes pile up). The changes border A0 = A_Z0 with V:
+/// an added condition j by its column (Phi_j on the dofs, U_ij on the rows of Z0 in j's block),
+/// a removed condition i by e_i (a multiplier that frees row i, so its right-hand side does not
+/// matter, and the equation x_i = 0), and C holds U among the added ones. Then
+/// [y; x] = w - G xi with w = A0^-1 b, G = A0^-1 V and (C - V^T G) xi = c - V^T w: one solve
+/// with A0 per call and one per change when it is made. A fixed right-hand side (Lemke's
+/// covering vector) has its w solved once per reference factor.
+pub struct Updated<'a> {
+    stiff: &'a Stiffness,
+    cs: &'a Conditions,
+    block_of: &'a [usize],
+    base: Bordered,
+    z0: Vec<usize>,
+    /// Position of a condition in Z0 (usize::MAX outside).
+    pos0: Vec<usize>,
+    /// The changes with A0^-1 of their border column.
+    changes: Vec<(Change, Mat<f64>)>,
+    /// The current Z and the position in it of every condition (usize::MAX outside).
+    current: Vec<usize>,
+    at: Vec<usize>,
+    /// The fixed right-hand side per condition and its w for the current reference.
+    fixed: Option<(Vec<f64>, Mat<f64>)>,
+}
+
+impl<'a> Updated<'a> {
+    /// The reference Z0 = `z0`, factored; `block_of` is the condition system's block index.
+    pub fn new(
+        stiff: &'a Stiffness,
+        cs: &'a Conditions,
+        block_of: &'a [usize],
+        z0: &[usize],
+    ) -> Result<Self, BorderedError> {
+        let base = Bordered::new(stiff, cs, z0)?;
+        let mut pos0 = vec![usize::MAX; cs.len()];
+        for (a, &c) in z0.iter().enumerate() {
+            pos0[c] = a;
+        }
+        let at = pos0.clone();
+        Ok(Updated {
+            stiff,
+            cs,
+            block_of,
+            base,
+            z0: z0.to_vec(),
+            pos0,
+            changes: Vec::new(),
+            current: z0.to_vec(),
+            at,
+            fixed: None,
+        })
+    }
+
+    /// Factors the current Z as the new reference (no changes left).
+    pub fn refactor(&mut self) -> Result<(), BorderedError> {
+        let fixed = self.fixed.take().map(|(v, _)| v);
+        *self = Updated::new(self.stiff, self.cs, self.block_of, &self.current)?;
+        if let Some(v) = fixed {
+            self.set_fixed(v);
+        }
+        Ok(())
+    }
+
+    /// Number of changes since the reference was factored.
+    pub fn changes(&self) -> usize {
+        self.changes.len()
+    }
+
+    /// The current Z: Z0 without the removed conditions, then the added ones in order.
+    pub fn current(&self) -> &[usize] {
+        &self.current
+    }
+
+    /// Position of condition c in [`Updated::current`], if it is in Z.
+    pub fn position(&self, c: usize) -> Option<usize> {
+        Some(self.at[c]).filter(|&a| a != usize::MAX)
+    }
+
+    fn relayout(&mut self) {
+        for &c in &self.current {
+            self.at[c] = usize::MAX;
+        }
+        let removed: Vec<usize> = self
+            .changes
+            .iter()
+            .filter_map(|(ch, _)| match ch {
+                Change::Removed(c) => Some(*c),
+                Change::Added(_) => None,
+            })
+            .collect();
+        for &c in &removed {
+            self.at[c] = 0;
+        }
+        let mut z: Vec<usize> = self
+            .z0
+            .iter()
+            .copied()
+            .filter(|&c| self.at[c] == usize::MAX)
+            .collect();
+        for &c in &removed {
+            self.at[c] = usize::MAX;
+        }
+        z.extend(self.changes.iter().filter_map(|(ch, _)| ch.added()));
+        for (a, &c) in z.iter().enumerate() {
+            self.at[c] = a;
+        }
+        self.current = z;
+    }
+
+    /// Condition `c` enters Z (it must not be in it). (the tests' check of the solve paths).
+    #[cfg(test)]
+    pub fn add(&mut self, c: usize) {
+        let g = (self.pos0[c] == usize::MAX).then(|| self.border_solve(c));
+        self.add_solved(c, g);
+    }
+
+    /// [`Updated::add`] with `g` = [`Updated::border_solve`] of c already made (None if c is in
+    /// Z0: a removal is undone).
+    pub fn add_solved(&mut self, c: usize, g: Option<Mat<f64>>) {
+        if let Some(k) = self
+            .changes
+            .iter()
+            .position(|(ch, _)| *ch == Change::Removed(c))
+        {
+            self.changes.remove(k);
+        } else {
+            let g = g.unwrap_or_else(|| self.border_solve(c));
+            self.changes.push((Change::Added(c), g));
+        }
+        self.relayout();
+    }
+
+    /// A0^-1 [Phi_j; U_Z0,j]: the border column of condition j solved with the reference. Its
+    /// [`Updated::correct`] with the right-hand side U_cj of the added conditions c is
+    /// [y; x] with M_ZZ x = M_Zj and y = K^-1 (Phi_j - Phi_Z x): the entering column of z_j.
+    pub fn border_solve(&self, j: usize) -> Mat<f64> {
+        self.base.solve_unrefined(self.border(Change::Added(j)))
+    }
+
+    /// U_ij (0 outside one block).
+    pub fn u(&self, i: usize, j: usize) -> f64 {
+        self.cs.u_entry(self.block_of, i, j)
+    }
+
+    /// Condition `c` leaves Z (it must be in it).
+    pub fn remove(&mut self, c: usize) {
+        if let Some(k) = self
+            .changes
+            .iter()
+            .position(|(ch, _)| *ch == Change::Added(c))
+        {
+            self.changes.remove(k);
+        } else {
+            let g = self.base.solve_unrefined(self.border(Change::Removed(c)));
+            self.changes.push((Change::Removed(c), g));
+        }
+        self.relayout();
+    }
+
+    /// Sets the fixed right-hand side (a value per condition) of [`Updated::solve_fixed`].
+    pub fn set_fixed(&mut self, values: Vec<f64>) {
+        let (n, size) = (self.base.n, self.base.a.nrows());
+        let b = Mat::from_fn(size, 1, |i, _| {
+            i.checked_sub(n).map_or(0.0, |a| values[self.z0[a]])
+        });
+        let w = self.base.solve_unrefined(b);
+        self.fixed = Some((values, w));
+    }
+
+    /// The border column of a change over the rows of A0.
+    fn border(&self, ch: Change) -> Mat<f64> {
+        let (n, size) = (self.base.n, self.base.a.nrows());
+        let mut v = Mat::zeros(size, 1);
+        match ch {
+            Change::Added(j) => {
+                for &(g, x) in &self.cs.phi[j] {
+                    if let Some(f) = self.stiff.map.free[g] {
+                        v[(f, 0)] += x;
+                    }
+                }
+                let b = &self.cs.blocks[self.block_of[j]];
+                for i in (b.start..b.start + b.len).filter(|&i| self.pos0[i] != usize::MAX) {
+                    v[(n + self.pos0[i], 0)] = self.cs.u_entry(self.block_of, i, j);
+                }
+            }
+            Change::Removed(i) => v[(n + self.pos0[i], 0)] = 1.0,
+        }
+        v
+    }
+
+    /// v_l^T x for the border column of change l, without forming it.
+    fn border_dot(&self, ch: Change, x: &[f64]) -> f64 {
+        let n = self.base.n;
+        match ch {
+            Change::Added(j) => {
+                let dofs: f64 = self.cs.phi[j]
+                    .iter()
+                    .filter_map(|&(g, v)| self.stiff.map.free[g].map(|f| v * x[f]))
+                    .sum();
+                let b = &self.cs.blocks[self.block_of[j]];
+                let block: f64 = (b.start..b.start + b.len)
+                    .filter(|&i| self.pos0[i] != usize::MAX)
+                    .map(|i| self.cs.u_entry(self.block_of, i, j) * x[n + self.pos0[i]])
+                    .sum();
+                dofs + block
+            }
+            Change::Removed(i) => x[n + self.pos0[i]],
+        }
+    }
+
+    /// x with M_ZZ x = r over the current Z ([`Updated::current`]'s order) and y = -K^-1 Phi_Z x. (the tests' check of the solve paths).
+    #[cfg(test)]
+    pub fn solve(&self, r: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = self.base.n;
+        let x = self.solve_cols(&Mat::from_fn(r.len(), 1, |i, _| r[i]));
+        let y = (0..n).map(|i| x[(i, 0)]).collect();
+        let xz = (n..x.nrows()).map(|i| x[(i, 0)]).collect();
+        (xz, y)
+    }
+
+    /// [`Updated::solve`] for the columns of `r` (|Z| x k): the columns [y; x] (y on the free
+    /// dofs, then x over the current Z).
+    pub fn solve_cols(&self, r: &Mat<f64>) -> Mat<f64> {
+        let (n, size, k) = (self.base.n, self.base.a.nrows(), r.ncols());
+        let b = Mat::from_fn(size, k, |i, col| match i.checked_sub(n) {
+            Some(a) if self.at[self.z0[a]] != usize::MAX => r[(self.at[self.z0[a]], col)],
+            _ => 0.0,
+        });
+        let w = self.base.solve_unrefined(b);
+        self.correct(w, |c, col| r[(self.at[c], col)])
+    }
+
+    /// [`Updated::solve`] for the fixed right-hand side (over the current Z) of
+    /// [`Updated::set_fixed`].
+    ///
+    /// # Panics
+    /// If none is set.
+    pub fn solve_fixed(&self) -> Mat<f64> {
+        let (values, w) = self.fixed.as_ref().expect("a fixed right-hand side");
+        self.correct(w.clone(), |c, _| values[c])
+    }
+
+    /// [y; x] over the current Z from w = A0^-1 b: the Schur complement step of the changes,
+    /// `r(c, col)` the right-hand side of an added condition c.
+    pub fn correct(&self, mut x: Mat<f64>, r: impl Fn(usize, usize) -> f64) -> Mat<f64> {
+        let (n, k) = (self.base.n, x.ncols());
+        let p = self.changes.len();
+        let mut xi = Mat::<f64>::zeros(p, k);
+        if p > 0 {
+            let s = Mat::from_fn(p, p, |l, m| {
+                let (chl, chm) = (self.changes[l].0, self.changes[m].0);
+                let u = match (chl.added(), chm.added()) {
+                    (Some(i), Some(j)) => self.cs.u_entry(self.block_of, i, j),
+                    _ => 0.0,
+                };
+                u - self.border_dot(chl, self.changes[m].1.col_as_slice(0))
+            });
+            xi = Mat::from_fn(p, k, |l, col| {
+                let ch = self.changes[l].0;
+                ch.added().map_or(0.0, |j| r(j, col)) - self.border_dot(ch, x.col_as_slice(col))
+            });
+            faer::linalg::solvers::Solve::solve_in_place(&s.partial_piv_lu(), xi.as_mut());
+            for col in 0..k {
+                let xc = x.col_as_slice_mut(col);
+                for (l, (_, g)) in self.changes.iter().enumerate() {
+                    let f = xi[(l, col)];
+                    for (xv, gv) in xc.iter_mut().zip(g.col_as_slice(0)) {
+                        *xv -= gv * f;
+                    }
+                }
+            }
+        }
+        let slot: Vec<(bool, usize)> = self
+            .current
+            .iter()
+            .map(|&c| match self.pos0[c] {
+                p0 if p0 != usize::MAX => (true, p0),
+                _ => {
+                    let l = self
+                        .changes
+                        .iter()
+                        .position(|(ch, _)| *ch == Change::Added(c));
+                    (false, l.expect("an added condition"))
+                }
+            })
+            .collect();
+        Mat::from_fn(n + slot.len(), k, |i, col| match i.checked_sub(n) {
+            None => x[(i, col)],
+            Some(a) => match slot[a] {
+                (true, p0) => x[(n + p0, col)],
+                (false, l) => xi[(l, col)],
+            },
+        })
+    }
+}
+
+/// A chain of three dofs (K = [[2, -1, 0], [-1, 2, -1], [0, -1, 1]],
+/// K^-1 = [[1, 1, 1], [1, 2, 2], [1, 2, 3]]) with a block of two conditions
+/// (Phi = C^T = [e0 + e1, e2], U = [[10, 1], [1, 10]]), one of Phi = e1 - e2 (U = 10) and one of
+/// Phi = e0 (U = 8): M = U - Phi^T K^-1 Phi is positive definite on every subset.
+#[cfg(test)]
+pub(crate) fn chain() -> (Stiffness, Conditions) {
+    use crate::assembly::DofMap;
+    use crate::point::Point;
+    let points = [
+        Point::spring(vec![0], &[1.0], 1.0),
+        Point::spring(vec![0, 1], &[-1.0, 1.0], 1.0),
+        Point::spring(vec![1, 2], &[-1.0, 1.0], 1.0),
+    ];
+    let stiff = Stiffness::assemble(&points, DofMap::new(3, &[])).unwrap();
+    let mut cs = Conditions::default();
+    let phi_a = [[1.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+    let t = |f: [[f64; 2]; 3]| move |a: usize, k: usize| f[k][a];
+    cs.push_block(
+        0,
+        &[0, 1, 2],
+        t(phi_a),
+        |k, a| phi_a[k][a],
+        vec![10.0, 1.0, 1.0, 10.0],
+        &[0.0; 2],
+        &[0.0; 2],
+    );
+    let phi_b = [[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0]];
+    cs.push_block(
+        1,
+        &[0, 1, 2],
+        |_, k| phi_b[k][0],
+        |k, _| phi_b[k][0],
+        vec![10.0],
+        &[0.0],
+        &[0.0],
+    );
+    cs.push_block(2, &[0], |_, _| 1.0, |_, _| 1.0, vec![8.0], &[0.0], &[0.0]);
+    (stiff, cs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::DofMap;
+    use crate::point::Point;
+
+    /// K = [[2, -1], [-1, 1]] (K^-1 = [[1, 1], [1, 2]]) and one block of two conditions with
+    /// Phi = C^T = I and the given U.
+    fn system(u: [f64; 4], c1: [f64; 2]) -> (Stiffness, Conditions) {
+        let points = [
+            Point::spring(vec![0], &[1.0], 1.0),
+            Point::spring(vec![0, 1], &[-1.0, 1.0], 1.0),
+        ];
+        let stiff = Stiffness::assemble(&points, DofMap::new(2, &[])).unwrap();
+        let mut cs = Conditions::default();
+        let c = |a: usize, k: usize| if a == 0 { [1.0, 0.0][k] } else { c1[k] };
+        let phi = |k: usize, a: usize| f64::from(u8::from(k == a));
+        cs.push_block(0, &[0, 1], c, phi, u.to_vec(), &[0.0; 2], &[0.0; 2]);
+        (stiff, cs)
+    }
+
+    /// U = [[3, 0.5], [0.5, 4]]: M = U - K^-1 = [[2, -0.5], [-0.5, 2]], so M x = (1, 2) has
+    /// x = (0.8, 1.2) and y = -K^-1 x = -(2, 3.2), by hand.
+    #[test]
+    fn solves_the_schur_complement_and_gives_the_displacement() {
+        let (stiff, cs) = system([3.0, 0.5, 0.5, 4.0], [0.0, 1.0]);
+        let b = Bordered::new(&stiff, &cs, &[0, 1]).unwrap();
+        let (x, y) = b.solve(&[1.0, 2.0]);
+        let close = |v: &[f64], e: [f64; 2]| v.iter().zip(e).all(|(a, b)| (a - b).abs() < 1e-14);
+        assert!(close(&x, [0.8, 1.2]), "{x:?}");
+        assert!(close(&y, [-2.0, -3.2]), "{y:?}");
+        // One condition alone: M_00 = 2, x = 1 / 2, y = -K^-1 e_0 / 2.
+        let (x, y) = Bordered::new(&stiff, &cs, &[0]).unwrap().solve(&[1.0]);
+        assert!(
+            (x[0] - 0.5).abs() < 1e-15 && close(&y, [-0.5, -0.5]),
+            "{x:?} {y:?}"
+        );
+    }
+
+    /// On [`chain`], along a sequence of additions and removals (a removed condition added back, an
+    /// added one removed), the updated solve matches a fresh factorization of the same Z.
+    #[test]
+    fn schur_updates_match_a_fresh_factorization() {
+        let (stiff, cs) = chain();
+        let block_of = cs.block_index();
+        let mut up = Updated::new(&stiff, &cs, &block_of, &[0, 1, 2]).unwrap();
+        let steps: [(bool, usize); 5] = [(false, 1), (true, 3), (false, 0), (true, 1), (false, 3)];
+        for (k, &(add, c)) in steps.iter().enumerate() {
+            if add {
+                up.add(c);
+            } else {
+                up.remove(c);
+            }
+            let z = up.current().to_vec();
+            let r: Vec<f64> = (0..z.len()).map(|i| 1.0 + i as f64).collect();
+            let (x, y) = up.solve(&r);
+            let (xe, ye) = Bordered::new(&stiff, &cs, &z).unwrap().solve(&r);
+            let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-13);
+            assert!(
+                close(&x, &xe) && close(&y, &ye),
+                "step {k}, Z = {z:?}: {x:?} {xe:?}"
+            );
+        }
+        // Removed 1, added 3, removed 0, added 1 back, removed 3 again: Z = {2, 1}, and the
+        // changes left are the removal of 0 only.
+        assert_eq!(up.current(), [1, 2]);
+        assert_eq!(up.changes(), 1);
+        // The fixed right-hand side gives what a solve with it gives, and survives a refactor.
+        up.set_fixed((0..cs.len()).map(|c| 0.5 + c as f64).collect());
+        let r = [1.5, 2.5];
+        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-13);
+        let (x, _) = up.solve(&r);
+        let f = up.solve_fixed();
+        assert!(close(&x, &[f[(3, 0)], f[(4, 0)]]), "{x:?} {f:?}");
+        up.add(3);
+        let (x, _) = up.solve(&[1.5, 2.5, 3.5]);
+        up.refactor().unwrap();
+        assert_eq!(up.changes(), 0);
+        let f = up.solve_fixed();
+        assert!(close(&x, &[f[(3, 0)], f[(4, 0)], f[(5, 0)]]), "{x:?} {f:?}");
+    }
+
+    /// U = [[3, 0.5], [0.5, 2]]: M = [[2, -0.5], [-0.5, 0]] is indefinite; C != Phi^T is not
+    /// symmetric. Both are refused.
+    #[test]
+    fn refuses_an_indefinite_or_unsymmetric_block() {
+        let (stiff, cs) = system([3.0, 0.5, 0.5, 2.0], [0.0, 1.0]);
+        let e = Bordered::new(&stiff, &cs, &[0, 1]).err().unwrap();
+        assert!(matches!(e, BorderedError::NotPositiveDefinite(_)), "{e}");
+        let (stiff, cs) = system([3.0, 0.5, 0.5, 4.0], [0.5, 1.0]);
+        let e = Bordered::new(&stiff, &cs, &[0, 1]).err().unwrap();
+        assert!(matches!(e, BorderedError::NotSymmetric(1)), "{e}");
+        // Without condition 1 the block is symmetric again.
+        assert!(Bordered::new(&stiff, &cs, &[0]).is_ok());
+    }
+}

@@ -1,0 +1,611 @@
+//! Lemke's method ([`super::lemke`]: covering vector, z0, complementary pivots, lexicographic
+//! ratio test, the same warm start from a guessed active set) on a basis held as the sparse
+//! factor of its bordered block ([`super::bordered`]) instead of a dense inverse, for the reduced
+//! LCP of a symmetric condition system (C = Phi^T, U symmetric: associated flow, frictionless
+//! contact).
+//!
+//! With Z the basic z's, the basis B (columns e_i for a basic w_i, -M_j for a basic z_j, -d for
+//! z0) is solved as follows. Without z0 (a complementary basis) the rows that are not a basic
+//! w are Z itself: M_ZZ x_Z = -a_Z, then x_i = a_i + M_iZ x_Z for a basic w_i. With z0 basic they
+//! are Z and the one index p whose w and z are both nonbasic: x_Z = s - t x0 with
+//! M_ZZ s = -a_Z and M_ZZ t = d_Z (d is fixed along the path, so t costs no solve of its own,
+//! [`Updated::solve_fixed`]), and row p gives x0. Every M_iZ x_Z is U_iZ x_Z + Phi_i^T y with
+//! y = -K^-1 Phi_Z x_Z from the same solve. An entering z_j's column comes from the solve of its
+//! border column, which is also what Z's update needs; an entering w_p's needs no solve. So a
+//! pivot costs about one sparse solve (two when a condition of the reference leaves Z) and one
+//! pass over the rows, and no column of M is formed.
+//!
+//! The lexicographic ratio test reads columns of B^-1: the first [`LEX_COLUMNS`] non-unit ones
+//! are kept and updated by every pivot (O(m) each); a tie of at most [`ROW_TIES`] rows that
+//! needs a column not kept is decided on their rows of B^-1 instead (one solve each), since
+//! two rows can stay tied for dozens of columns. Rounding scales: the dense path scales each
+//! row's tests by max_k |(B^-1)_ik|, which is not available here; the tests use the largest
+//! entry of the vector tested instead. Any end other than a `Solved` basis whose certificate
+//! holds (a ray, the pivot limit, a singular M_ZZ) returns the pivots spent, and the caller
+//! falls back to the dense path. Measured on the footing study, the paths match the dense
+//! one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
+
+use super::bordered::Updated;
+use super::lemke::{finish, LemkeSettings, TIE_TOLERANCE};
+use super::{LcpSolution, LcpStatus, LcpView};
+use crate::assembly::{Conditions, Stiffness};
+use faer::Mat;
+
+/// Changes of Z after which the reference factor is made anew.
+pub const REFACTOR_CHANGES: usize = 48;
+
+/// Columns of B^-1 kept for the lexicographic ratio test (updated by every pivot).
+pub const LEX_COLUMNS: usize = 16;
+
+/// At most this many tied candidates are compared by their rows of B^-1 once a column is missing.
+pub const ROW_TIES: usize = 3;
+
+const NONE: usize = usize::MAX;
+
+/// The reduced LCP's structure: row i is condition `incl[i]` of `cs`, M = U - Phi^T K^-1 Phi.
+pub struct Structure<'a> {
+    /// K, factored.
+    pub stiff: &'a Stiffness,
+    /// The condition system.
+    pub cs: &'a Conditions,
+    /// The conditions of the LCP's rows.
+    pub incl: &'a [usize],
+}
+
+impl Structure<'_> {
+    /// True when every row's C is its Phi^T and U is symmetric on the included conditions to
+    /// [`super::bordered::U_SYMMETRY`] (U = A D A^T per point is symmetric up to rounding).
+    pub fn is_symmetric(&self) -> bool {
+        let block_of = self.cs.block_index();
+        self.incl.iter().all(|&c| {
+            self.cs.c[c] == self.cs.phi[c] && super::bordered::u_symmetric(self.cs, &block_of, c)
+        })
+    }
+}
+
+struct State<'a> {
+    s: &'a Structure<'a>,
+    m: usize,
+    /// Variable of each row: i < m is w_i, m + j is z_j, 2 m is z0.
+    basis: Vec<usize>,
+    w_row: Vec<usize>,
+    z_row: Vec<usize>,
+    z0_row: usize,
+    upd: Updated<'a>,
+    /// LCP row of each condition (NONE outside).
+    row_of: Vec<usize>,
+    block_of: &'a [usize],
+    /// Phi_i on the free dofs of each row.
+    phi_free: Vec<Vec<(usize, f64)>>,
+    d: Vec<f64>,
+    b: Vec<f64>,
+    /// Columns of B^-1 (by index, ascending) for the lexicographic test.
+    lex: Vec<(usize, Vec<f64>)>,
+}
+
+impl State<'_> {
+    /// sum_k M_i,Z[k] x_k = U_iZ x + Phi_i^T y (y = -K^-1 Phi_Z x).
+    fn m_row(&self, i: usize, x: &[f64], y: &[f64]) -> f64 {
+        let cs = self.s.cs;
+        let c = self.s.incl[i];
+        let b = &cs.blocks[self.block_of[c]];
+        let u: f64 = (b.start..b.start + b.len)
+            .filter_map(|c2| {
+                self.upd
+                    .position(c2)
+                    .map(|k| cs.u_entry(self.block_of, c, c2) * x[k])
+            })
+            .sum();
+        let phi: f64 = self.phi_free[i].iter().map(|&(f, v)| v * y[f]).sum();
+        u + phi
+    }
+
+    /// B^-1 a, by basis row.
+    fn solve(&self, a: &[f64]) -> Vec<f64> {
+        let zj: Vec<usize> = self.upd.current().iter().map(|&c| self.row_of[c]).collect();
+        let sol = self
+            .upd
+            .solve_cols(&Mat::from_fn(zj.len(), 1, |k, _| -a[zj[k]]));
+        self.assemble(sol, |i, s, y| a[i] + self.m_row(i, s, y))
+    }
+
+    /// B^-1 A_e for the entering variable e, with z_j's solved border column (for
+    /// [`Updated::add_solved`]). A w_e enters only with z0 basic and e the index p, so A_e = e_p
+    /// has no part on Z; a z_j's column comes from its border solve
+    /// ([`Updated::border_solve`]): A_e = -M_j, and no column of M is formed.
+    fn entering(&self, e: usize) -> (Vec<f64>, Option<Mat<f64>>) {
+        let (m, n) = (self.m, self.s.stiff.map.nfree);
+        if e < m {
+            let zero = Mat::zeros(n + self.upd.current().len(), 1);
+            return (
+                self.assemble(zero, |i, _, _| f64::from(u8::from(i == e))),
+                None,
+            );
+        }
+        let cj = self.s.incl[e - m];
+        let g = self.upd.border_solve(cj);
+        let sol = self.upd.correct(g.clone(), |c, _| self.upd.u(c, cj));
+        // a_i + (M s)_i with a = -M_j: -U_ij + U_iZ s + Phi_i^T y, y = K^-1 (Phi_j - Phi_Z s).
+        let col = self.assemble(sol, |i, s, y| {
+            self.m_row(i, s, y) - self.upd.u(self.s.incl[i], cj)
+        });
+        (col, Some(g))
+    }
+
+    /// The basic values from [y_s; s] over Z, with h(i, s, y_s) = a_i + (M s)_i for a row i:
+    /// x_Z = s - t x0 with t the covering vector's fixed solve and x0 from row p when z0 is
+    /// basic, then x_i = a_i + M_iZ x_Z + d_i x0 for the basic w's.
+    fn assemble(&self, sol: Mat<f64>, h: impl Fn(usize, &[f64], &[f64]) -> f64) -> Vec<f64> {
+        let n = self.s.stiff.map.nfree;
+        let (ys, s) = sol.col_as_slice(0).split_at(n);
+        let zj: Vec<usize> = self.upd.current().iter().map(|&c| self.row_of[c]).collect();
+        let mut out = vec![0.0; self.m];
+        if self.z0_row == NONE {
+            for (k, &j) in zj.iter().enumerate() {
+                out[self.z_row[j]] = s[k];
+            }
+            for i in 0..self.m {
+                if self.w_row[i] != NONE {
+                    out[self.w_row[i]] = h(i, s, ys);
+                }
+            }
+            return out;
+        }
+        let p = (0..self.m)
+            .find(|&i| self.w_row[i] == NONE && self.z_row[i] == NONE)
+            .expect("z0 basic leaves one index with w and z nonbasic");
+        let fixed = self.upd.solve_fixed();
+        let (yt, t) = fixed.col_as_slice(0).split_at(n);
+        let x0 = -h(p, s, ys) / (self.d[p] - self.m_row(p, t, yt));
+        for (k, &j) in zj.iter().enumerate() {
+            out[self.z_row[j]] = s[k] - t[k] * x0;
+        }
+        out[self.z0_row] = x0;
+        for i in 0..self.m {
+            if self.w_row[i] != NONE {
+                out[self.w_row[i]] = h(i, s, ys) - x0 * (self.m_row(i, t, yt) - self.d[i]);
+            }
+        }
+        out
+    }
+
+    /// The leaving row among `cand` for the entering column `col`: the lexicographic minimum
+    /// of (b_i, (B^-1)_i,:) / col_i, z0's row first among the rows tied at level 0.
+    /// The lexicographic test from level `from` (column from - 1... of B^-1) on for a few
+    /// candidates, by their rows of B^-1 (one solve each) instead of by columns (one solve per
+    /// level: a tie of two rows can last dozens of levels).
+    // The loop walks the columns across the candidates' rows.
+    #[allow(clippy::needless_range_loop)]
+    fn by_rows(&self, col: &[f64], mut cand: Vec<usize>, from: usize) -> usize {
+        let rows: Vec<Vec<f64>> = cand.iter().map(|&r| self.inverse_row(r)).collect();
+        let col_scale = col.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let mut alive: Vec<usize> = (0..cand.len()).collect();
+        for c in from..self.m {
+            if alive.len() == 1 {
+                break;
+            }
+            let theta = alive
+                .iter()
+                .map(|&k| rows[k][c] / col[cand[k]])
+                .fold(f64::INFINITY, f64::min);
+            let v_scale = alive.iter().fold(0.0f64, |a, &k| a.max(rows[k][c].abs()));
+            let tol = TIE_TOLERANCE * (v_scale + theta.abs() * col_scale);
+            alive.retain(|&k| rows[k][c] - theta * col[cand[k]] <= tol);
+        }
+        cand = alive.iter().map(|&k| cand[k]).collect();
+        *cand
+            .iter()
+            .max_by(|&&i, &&j| col[i].total_cmp(&col[j]))
+            .expect("candidates")
+    }
+
+    /// Row r of B^-1 (entries by column index), from B^T rho = e_r: rho is e_i on the basic w's
+    /// if w_i is basic in row r (else 0); on Z (and, with z0 basic, on the index p)
+    /// M_ZZ rho_Z + M_Zp rho_p = -M_Zi (or -e_j if z_j is basic in row r) and
+    /// d_Z rho_Z + d_p rho_p = -d_i (or -1 if z0 is), without the p terms and the d equation
+    /// for a complementary basis.
+    fn inverse_row(&self, r: usize) -> Vec<f64> {
+        let (m, n) = (self.m, self.s.stiff.map.nfree);
+        let z = self.upd.current();
+        // sigma_k = M_ZZ^-1 M_Zk.
+        let sigma = |k: usize| {
+            let ck = self.s.incl[k];
+            let sol = self
+                .upd
+                .correct(self.upd.border_solve(ck), |c, _| self.upd.u(c, ck));
+            sol.col_as_slice(0)[n..].to_vec()
+        };
+        let v = self.basis[r];
+        let (base, d_rhs): (Vec<f64>, f64) = if v < m {
+            (sigma(v).iter().map(|x| -x).collect(), -self.d[v])
+        } else if v < 2 * m {
+            let at = self
+                .upd
+                .position(self.s.incl[v - m])
+                .expect("a basic z is in Z");
+            let e = Mat::from_fn(z.len(), 1, |k, _| if k == at { -1.0 } else { 0.0 });
+            (self.upd.solve_cols(&e).col_as_slice(0)[n..].to_vec(), 0.0)
+        } else {
+            (vec![0.0; z.len()], -1.0)
+        };
+        let mut row = vec![0.0; m];
+        let p = (self.z0_row != NONE).then(|| {
+            (0..m)
+                .find(|&i| self.w_row[i] == NONE && self.z_row[i] == NONE)
+                .expect("z0 basic leaves one index with w and z nonbasic")
+        });
+        let (sp, rho_p) = match p {
+            None => (vec![0.0; z.len()], 0.0),
+            Some(p) => {
+                let dz = |x: &[f64]| -> f64 {
+                    z.iter()
+                        .zip(x)
+                        .map(|(&c, xi)| self.d[self.row_of[c]] * xi)
+                        .sum()
+                };
+                let sp = sigma(p);
+                // rho_Z = base - sp rho_p, d_Z rho_Z + d_p rho_p = d_rhs.
+                let rho_p = (d_rhs - dz(&base)) / (self.d[p] - dz(&sp));
+                row[p] = rho_p;
+                (sp, rho_p)
+            }
+        };
+        for (k, &c) in z.iter().enumerate() {
+            row[self.row_of[c]] = base[k] - sp[k] * rho_p;
+        }
+        if v < m {
+            row[v] = 1.0;
+        }
+        row
+    }
+
+    /// Keeps column c of B^-1 for the lexicographic test, the [`LEX_COLUMNS`] of the smallest
+    /// indices at most.
+    fn remember(&mut self, c: usize, v: Vec<f64>) {
+        let at = self.lex.partition_point(|(k, _)| *k < c);
+        self.lex.insert(at, (c, v));
+        self.lex.truncate(LEX_COLUMNS);
+    }
+
+    fn leaving_row(&mut self, col: &[f64], mut cand: Vec<usize>) -> usize {
+        let col_scale = col.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        for level in 0..=self.m {
+            if cand.len() == 1 {
+                return cand[0];
+            }
+            let v: Vec<f64> = if level == 0 {
+                self.b.clone()
+            } else {
+                let c = level - 1;
+                if self.w_row[c] != NONE {
+                    // Column c of B^-1 is the unit vector of w_c's row.
+                    let r = self.w_row[c];
+                    if cand.len() > 1 {
+                        cand.retain(|&i| i != r);
+                    }
+                    continue;
+                }
+                match self.lex.iter().position(|(k, _)| *k == c) {
+                    Some(at) => self.lex[at].1.clone(),
+                    None if cand.len() <= ROW_TIES => return self.by_rows(col, cand, c),
+                    None => {
+                        let mut e = vec![0.0; self.m];
+                        e[c] = 1.0;
+                        let v = self.solve(&e);
+                        self.remember(c, v.clone());
+                        v
+                    }
+                }
+            };
+            let theta = cand
+                .iter()
+                .map(|&i| v[i] / col[i])
+                .fold(f64::INFINITY, f64::min);
+            let v_scale = cand.iter().fold(0.0f64, |a, &i| a.max(v[i].abs()));
+            let tol = TIE_TOLERANCE * (v_scale + theta.abs() * col_scale);
+            let tied: Vec<usize> = cand
+                .iter()
+                .copied()
+                .filter(|&i| v[i] - theta * col[i] <= tol)
+                .collect();
+            if tied.is_empty() {
+                break;
+            }
+            if level == 0 {
+                if let Some(&r) = tied.iter().find(|&&i| i == self.z0_row) {
+                    return r;
+                }
+            }
+            cand = tied;
+        }
+        *cand
+            .iter()
+            .max_by(|&&i, &&j| col[i].total_cmp(&col[j]))
+            .expect("candidates")
+    }
+
+    /// Exchanges the variable of row r for `e`, with e's column `col`. False on a zero or
+    /// non-finite pivot or a failed factorization.
+    fn pivot(&mut self, r: usize, e: usize, col: &[f64], g: Option<Mat<f64>>) -> bool {
+        let m = self.m;
+        let p = col[r];
+        if p == 0.0 || !p.is_finite() {
+            return false;
+        }
+        let theta = self.b[r] / p;
+        for (bi, ci) in self.b.iter_mut().zip(col) {
+            *bi -= theta * ci;
+        }
+        self.b[r] = theta;
+        // The kept columns of B^-1 follow the same Gauss-Jordan step.
+        for (_, v) in self.lex.iter_mut() {
+            let vr = v[r] / p;
+            for (vi, ci) in v.iter_mut().zip(col) {
+                *vi -= vr * ci;
+            }
+            v[r] = vr;
+        }
+        let left = self.basis[r];
+        if e < m {
+            // Column e becomes the unit vector of row r.
+            self.lex.retain(|(k, _)| *k != e);
+        }
+        if left < m {
+            // Column `left` was e_r: it becomes (e_r - col) / p + e_r... stored explicitly.
+            let mut v: Vec<f64> = col.iter().map(|ci| -ci / p).collect();
+            v[r] = 1.0 / p;
+            if self.lex.len() < LEX_COLUMNS || self.lex.last().is_some_and(|(k, _)| left < *k) {
+                self.remember(left, v);
+            }
+        }
+        self.basis[r] = e;
+        if left < m {
+            self.w_row[left] = NONE;
+        } else if left < 2 * m {
+            self.z_row[left - m] = NONE;
+            self.upd.remove(self.s.incl[left - m]);
+        } else {
+            self.z0_row = NONE;
+        }
+        if e < m {
+            self.w_row[e] = r;
+        } else if e < 2 * m {
+            self.z_row[e - m] = r;
+            let c = self.s.incl[e - m];
+            self.upd.add_solved(c, g);
+        } else {
+            self.z0_row = r;
+        }
+        if self.upd.changes() >= REFACTOR_CHANGES && self.upd.refactor().is_err() {
+            return false;
+        }
+        self.b.iter().all(|x| x.is_finite())
+    }
+
+    /// (z, w) of the basic solution.
+    fn point(&self) -> (Vec<f64>, Vec<f64>) {
+        let m = self.m;
+        let (mut z, mut w) = (vec![0.0; m], vec![0.0; m]);
+        for (r, &v) in self.basis.iter().enumerate() {
+            if v < m {
+                w[v] = self.b[r];
+            } else if v < 2 * m {
+                z[v - m] = self.b[r];
+            }
+        }
+        (z, w)
+    }
+}
+
+/// Lemke's method from the complementary basis with z basic exactly for the `guess`ed rows (as
+/// [`super::lemke::solve_lemke_warm`]: the answer if feasible, otherwise z0 enters with the
+/// covering vector d = B 1), on the bordered factor. `Some` only for a `Solved` solution whose
+/// certificate holds; None for any other end (the caller falls back to the dense path), with
+/// the pivots spent.
+pub fn solve_lemke_bordered(
+    s: &Structure,
+    lcp: LcpView,
+    settings: &LemkeSettings,
+    guess: &[bool],
+) -> Result<LcpSolution, usize> {
+    let m = lcp.q.len();
+    let g: Vec<usize> = (0..m).filter(|&i| guess[i]).collect();
+    let z0: Vec<usize> = g.iter().map(|&i| s.incl[i]).collect();
+    let block_of = s.cs.block_index();
+    let Ok(upd) = Updated::new(s.stiff, s.cs, &block_of, &z0) else {
+        return Err(0);
+    };
+    let mut row_of = vec![NONE; s.cs.len()];
+    for (i, &c) in s.incl.iter().enumerate() {
+        row_of[c] = i;
+    }
+    let mut st = State {
+        s,
+        m,
+        basis: (0..m).map(|i| if guess[i] { m + i } else { i }).collect(),
+        w_row: (0..m).map(|i| if guess[i] { NONE } else { i }).collect(),
+        z_row: (0..m).map(|i| if guess[i] { i } else { NONE }).collect(),
+        z0_row: NONE,
+        upd,
+        row_of,
+        block_of: &block_of,
+        phi_free: s
+            .incl
+            .iter()
+            .map(|&c| {
+                s.cs.phi[c]
+                    .iter()
+                    .filter_map(|&(g, v)| s.stiff.map.free[g].map(|f| (f, v)))
+                    .collect()
+            })
+            .collect(),
+        d: vec![0.0; m],
+        b: Vec::new(),
+        lex: Vec::new(),
+    };
+    st.b = st.solve(lcp.q);
+    let q_scale = lcp.q.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let done = |st: &State, pivots: usize| {
+        let sol = finish(lcp, st.point(), LcpStatus::Solved, pivots);
+        if sol.status == LcpStatus::Solved {
+            Ok(sol)
+        } else {
+            Err(pivots)
+        }
+    };
+    if st.b.iter().all(|&x| x >= -1e-14 * q_scale) {
+        for x in st.b.iter_mut() {
+            *x = x.max(0.0);
+        }
+        return done(&st, 0);
+    }
+    // d = B 1: 1 on the basic w's rows, minus the sum of the basic z's columns.
+    for (i, di) in st.d.iter_mut().enumerate() {
+        *di = if guess[i] { 0.0 } else { 1.0 };
+    }
+    for &j in &g {
+        for (di, mij) in st.d.iter_mut().zip(lcp.m.column(j)) {
+            *di -= mij;
+        }
+    }
+    let mut fixed = vec![0.0; s.cs.len()];
+    for (i, &c) in s.incl.iter().enumerate() {
+        fixed[c] = st.d[i];
+    }
+    st.upd.set_fixed(fixed);
+    let limit = settings.pivot_limit(m);
+    // z0 enters with B^-1 (-d) = -1: the row of the most negative b leaves.
+    let col = vec![-1.0; m];
+    let pos: Vec<f64> = vec![1.0; m];
+    let r = st.leaving_row(&pos, (0..m).collect());
+    let mut left = st.basis[r];
+    if !st.pivot(r, 2 * m, &col, None) {
+        return Err(1);
+    }
+    let mut pivots = 1;
+    loop {
+        if pivots >= limit {
+            return Err(pivots);
+        }
+        let entering = if left < m { left + m } else { left - m };
+        let (col, g) = st.entering(entering);
+        let col_scale = col.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let cand: Vec<usize> = (0..m)
+            .filter(|&i| col[i] > settings.pivot_tolerance * col_scale)
+            .collect();
+        if cand.is_empty() || col.iter().any(|x| !x.is_finite()) {
+            return Err(pivots);
+        }
+        let r = st.leaving_row(&col, cand);
+        left = st.basis[r];
+        if !st.pivot(r, entering, &col, g) {
+            return Err(pivots + 1);
+        }
+        pivots += 1;
+        if left == 2 * m {
+            // Refinement: the basic values from the final basis afresh.
+            st.b = st.solve(lcp.q);
+            return done(&st, pivots);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lcp::lemke::solve_lemke_warm;
+    use crate::lcp::Lcp;
+
+    /// M = U - Phi^T K^-1 Phi of [`super::super::bordered::chain`] in full, column by column.
+    fn chain_lcp(q: &[f64]) -> (Stiffness, Conditions, Lcp) {
+        let (stiff, cs) = super::super::bordered::chain();
+        let block_of = cs.block_index();
+        let x: Vec<Vec<f64>> = (0..cs.len())
+            .map(|j| {
+                let mut f = vec![0.0; 3];
+                for &(g, v) in &cs.phi[j] {
+                    f[g] += v;
+                }
+                stiff.solve(&f)
+            })
+            .collect();
+        let m = Mat::from_fn(cs.len(), cs.len(), |i, j| {
+            let phi_kx: f64 = cs.phi[i].iter().map(|&(g, v)| v * x[j][g]).sum();
+            cs.u_entry(&block_of, i, j) - phi_kx
+        });
+        (stiff, cs, Lcp { m, q: q.to_vec() })
+    }
+
+    /// Lemke on the bordered factor walks the dense path's pivots to the same solution: from
+    /// the cold start and from guesses (feasible at once, and not), on right-hand sides with
+    /// ties (equal and zero entries of q).
+    #[test]
+    fn matches_the_dense_path() {
+        let incl = [0, 1, 2, 3];
+        for q in [
+            [-1.0, -2.0, 0.5, -0.3],
+            [-1.0, -1.0, -1.0, -1.0],
+            [0.0, -3.0, 0.0, -1.0],
+            [2.0, -0.5, -4.0, 0.0],
+        ] {
+            let (stiff, cs, lcp) = chain_lcp(&q);
+            let s = Structure {
+                stiff: &stiff,
+                cs: &cs,
+                incl: &incl,
+            };
+            assert!(s.is_symmetric());
+            let settings = LemkeSettings::default();
+            for guess in [
+                [false; 4],
+                [true, false, false, false],
+                [true, true, true, false],
+            ] {
+                let dense = solve_lemke_warm(&lcp, &settings, &guess);
+                let sparse = solve_lemke_bordered(&s, (&lcp).into(), &settings, &guess)
+                    .unwrap_or_else(|p| {
+                        panic!("q {q:?} guess {guess:?}: no solution after {p} pivots")
+                    });
+                assert_eq!(dense.status, LcpStatus::Solved);
+                assert_eq!(sparse.pivots, dense.pivots, "q {q:?} guess {guess:?}");
+                let close = sparse
+                    .z
+                    .iter()
+                    .zip(&dense.z)
+                    .all(|(a, b)| (a - b).abs() < 1e-12);
+                assert!(
+                    close,
+                    "q {q:?} guess {guess:?}: {:?} {:?}",
+                    sparse.z, dense.z
+                );
+                assert!(sparse.certificate.holds(1e-12), "{:?}", sparse.certificate);
+            }
+        }
+    }
+
+    /// Lemke's path on an LCP without solution ends on a ray: the bordered path reports it as
+    /// no solution (the caller falls back to the dense path, whose ray is the proof).
+    #[test]
+    fn a_ray_is_not_a_solution() {
+        // -M has no solution with q < 0 along a direction M does not reach: with M positive
+        // definite every q has one, so take M's negative through U: U = 0 makes M = -Phi^T K^-1 Phi.
+        let (stiff, mut cs, _) = chain_lcp(&[0.0; 4]);
+        for b in cs.blocks.iter_mut() {
+            b.u.iter_mut().for_each(|u| *u = 0.0);
+        }
+        let incl = [3];
+        let s = Structure {
+            stiff: &stiff,
+            cs: &cs,
+            incl: &incl,
+        };
+        // M = -1 (Phi = e0, K^-1_00 = 1), q = -1: w = -z - 1 >= 0 has no z >= 0.
+        let lcp = Lcp {
+            m: Mat::from_fn(1, 1, |_, _| -1.0),
+            q: vec![-1.0],
+        };
+        assert!(
+            solve_lemke_bordered(&s, (&lcp).into(), &LemkeSettings::default(), &[false]).is_err()
+        );
+    }
+}
