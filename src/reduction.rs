@@ -147,7 +147,9 @@ impl ColumnCache {
 /// `previous`: the conditions and the solution of an earlier pass of the same increment (the same
 /// q and conditions). If that pass solved and its conditions are among `incl`, Lemke continues
 /// from its final basis with the added conditions' w basic ([`solve_lemke_continued`]) instead
-/// of the warm start from `guess` (unless a predictor is asked for).
+/// of the warm start from `guess` (unless a predictor is asked for, or the bordered basis of
+/// `strategy.bordered_from` is used: its warm start from the last pass's active set is that
+/// same basis, and it keeps no dense inverse to continue from).
 ///
 /// `keep_problem`: return the LCP with M in full in [`ReducedSolution::problem`].
 #[allow(clippy::too_many_arguments)]
@@ -241,6 +243,7 @@ pub fn solve_increment(
             crate::lcp::pdas::solve_pdas_lemke(&dense, settings, Some(guess), iterations).0
         }
         _ if strategy.bordered_from.is_some_and(|from| k >= from)
+            && settings.covering.is_none()
             && Structure { stiff, cs, incl }.is_symmetric() =>
         {
             match solve_lemke_bordered(&Structure { stiff, cs, incl }, view, settings, guess) {

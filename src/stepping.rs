@@ -57,7 +57,9 @@ pub struct SolverSettings {
     /// conditions' w basic; [`solve_increment`]'s `previous`), instead of a warm start from the
     /// last pass's active set, which factors its M_GG anew. Only with `warm_start` (a
     /// continuation is a warm start). The same LCPs either
-    /// way, so the same answers where they are unique.
+    /// way, so the same answers where they are unique. An LCP on the bordered basis
+    /// ([`SolverSettings::bordered_basis_from`]) starts from the last pass's active set instead,
+    /// which is the same basis.
     pub continue_passes: bool,
     /// Primal-dual active-set iterations that refine that guess before Lemke starts from it
     /// (0: off, the default: when its set makes the warm start fail, the cold fallback can end

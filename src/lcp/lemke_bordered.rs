@@ -15,8 +15,9 @@
 //! pivot costs about one sparse solve (two when a condition of the reference leaves Z) and one
 //! pass over the rows, and no column of M is formed.
 //!
-//! The lexicographic ratio test reads columns of B^-1: the first [`LEX_COLUMNS`] non-unit ones
-//! are kept and updated by every pivot (O(m) each); a tie of at most [`ROW_TIES`] rows that
+//! The lexicographic ratio test reads columns of B^-1: those it computed for a tie and those
+//! a leaving w frees, the [`LEX_COLUMNS`] of smallest index, are kept and updated by every
+//! pivot (O(m) each); a tie of at most [`ROW_TIES`] rows that
 //! needs a column not kept is decided on their rows of B^-1 instead (one solve each), since
 //! two rows can stay tied for dozens of columns. Rounding scales: the dense path scales each
 //! row's tests by max_k |(B^-1)_ik|, which is not available here; the tests use the largest
@@ -169,11 +170,9 @@ impl State<'_> {
         out
     }
 
-    /// The leaving row among `cand` for the entering column `col`: the lexicographic minimum
-    /// of (b_i, (B^-1)_i,:) / col_i, z0's row first among the rows tied at level 0.
-    /// The lexicographic test from level `from` (column from - 1... of B^-1) on for a few
-    /// candidates, by their rows of B^-1 (one solve each) instead of by columns (one solve per
-    /// level: a tie of two rows can last dozens of levels).
+    /// The lexicographic test from column `from` of B^-1 on for a few candidates, by their rows
+    /// of B^-1 (two solves each with z0 basic, [`State::inverse_row`]) instead of by columns
+    /// (one solve per column not kept: a tie of two rows can last dozens of columns).
     // The loop walks the columns across the candidates' rows.
     #[allow(clippy::needless_range_loop)]
     fn by_rows(&self, col: &[f64], mut cand: Vec<usize>, from: usize) -> usize {
@@ -190,7 +189,16 @@ impl State<'_> {
                 .fold(f64::INFINITY, f64::min);
             let v_scale = alive.iter().fold(0.0f64, |a, &k| a.max(rows[k][c].abs()));
             let tol = TIE_TOLERANCE * (v_scale + theta.abs() * col_scale);
-            alive.retain(|&k| rows[k][c] - theta * col[cand[k]] <= tol);
+            let tied: Vec<usize> = alive
+                .iter()
+                .copied()
+                .filter(|&k| rows[k][c] - theta * col[cand[k]] <= tol)
+                .collect();
+            if tied.is_empty() {
+                // Only through NaN: keep the previous candidates.
+                break;
+            }
+            alive = tied;
         }
         cand = alive.iter().map(|&k| cand[k]).collect();
         *cand
@@ -202,8 +210,8 @@ impl State<'_> {
     /// Row r of B^-1 (entries by column index), from B^T rho = e_r: rho is e_i on the basic w's
     /// if w_i is basic in row r (else 0); on Z (and, with z0 basic, on the index p)
     /// M_ZZ rho_Z + M_Zp rho_p = -M_Zi (or -e_j if z_j is basic in row r) and
-    /// d_Z rho_Z + d_p rho_p = -d_i (or -1 if z0 is), without the p terms and the d equation
-    /// for a complementary basis.
+    /// d_Z rho_Z + d_p rho_p = -d_i (0 if z_j is, -1 if z0 is), without the p terms and the d
+    /// equation for a complementary basis.
     fn inverse_row(&self, r: usize) -> Vec<f64> {
         let (m, n) = (self.m, self.s.stiff.map.nfree);
         let z = self.upd.current();
@@ -267,6 +275,8 @@ impl State<'_> {
         self.lex.truncate(LEX_COLUMNS);
     }
 
+    /// The leaving row among `cand` for the entering column `col`: the lexicographic minimum
+    /// of (b_i, (B^-1)_i,:) / col_i, z0's row first among the rows tied at level 0.
     fn leaving_row(&mut self, col: &[f64], mut cand: Vec<usize>) -> usize {
         let col_scale = col.iter().fold(0.0f64, |a, x| a.max(x.abs()));
         for level in 0..=self.m {
@@ -351,7 +361,7 @@ impl State<'_> {
             self.lex.retain(|(k, _)| *k != e);
         }
         if left < m {
-            // Column `left` was e_r: it becomes (e_r - col) / p + e_r... stored explicitly.
+            // Column `left` was e_r: it becomes -col / p with 1 / p in row r.
             let mut v: Vec<f64> = col.iter().map(|ci| -ci / p).collect();
             v[r] = 1.0 / p;
             if self.lex.len() < LEX_COLUMNS || self.lex.last().is_some_and(|(k, _)| left < *k) {
@@ -399,9 +409,10 @@ impl State<'_> {
 
 /// Lemke's method from the complementary basis with z basic exactly for the `guess`ed rows (as
 /// [`super::lemke::solve_lemke_warm`]: the answer if feasible, otherwise z0 enters with the
-/// covering vector d = B 1), on the bordered factor. `Some` only for a `Solved` solution whose
-/// certificate holds; None for any other end (the caller falls back to the dense path), with
-/// the pivots spent.
+/// covering vector d = B 1), on the bordered factor. `Ok` only for a `Solved` solution whose
+/// certificate holds; `Err` with the pivots spent for any other end (a ray, the pivot limit, a
+/// singular M_ZZ, a failed certificate), after which the caller runs the dense warm start
+/// (which walks the same path again with its own rounding scales, then its cold start).
 pub fn solve_lemke_bordered(
     s: &Structure,
     lcp: LcpView,
@@ -474,6 +485,9 @@ pub fn solve_lemke_bordered(
     }
     st.upd.set_fixed(fixed);
     let limit = settings.pivot_limit(m);
+    if limit == 0 {
+        return Err(0);
+    }
     // z0 enters with B^-1 (-d) = -1: the row of the most negative b leaves.
     let col = vec![-1.0; m];
     let pos: Vec<f64> = vec![1.0; m];
