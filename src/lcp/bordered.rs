@@ -282,15 +282,17 @@ impl<'a> Updated<'a> {
     /// [`Updated::add`] with `g` = [`Updated::border_solve`] of c already made (None if c is in
     /// Z0: a removal is undone).
     pub fn add_solved(&mut self, c: usize, g: Option<Mat<f64>>) {
-        if let Some(k) = self
-            .changes
-            .iter()
-            .position(|(ch, _)| *ch == Change::Removed(c))
-        {
+        self.apply(Change::Removed(c), Change::Added(c), g);
+    }
+
+    /// Undoes the change `undo` if it is recorded, else records `change` with its border solve
+    /// (`g` if already made).
+    fn apply(&mut self, undo: Change, change: Change, g: Option<Mat<f64>>) {
+        if let Some(k) = self.changes.iter().position(|(ch, _)| *ch == undo) {
             self.changes.remove(k);
         } else {
-            let g = g.unwrap_or_else(|| self.border_solve(c));
-            self.changes.push((Change::Added(c), g));
+            let g = g.unwrap_or_else(|| self.base.solve_unrefined(self.border(change)));
+            self.changes.push((change, g));
         }
         self.relayout();
     }
@@ -309,17 +311,7 @@ impl<'a> Updated<'a> {
 
     /// Condition `c` leaves Z (it must be in it).
     pub fn remove(&mut self, c: usize) {
-        if let Some(k) = self
-            .changes
-            .iter()
-            .position(|(ch, _)| *ch == Change::Added(c))
-        {
-            self.changes.remove(k);
-        } else {
-            let g = self.base.solve_unrefined(self.border(Change::Removed(c)));
-            self.changes.push((Change::Removed(c), g));
-        }
-        self.relayout();
+        self.apply(Change::Added(c), Change::Removed(c), None);
     }
 
     /// Sets the fixed right-hand side (a value per condition) of [`Updated::solve_fixed`].
