@@ -5,6 +5,7 @@
 
 use crate::point::Point;
 use faer::prelude::*;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Mat, Side};
@@ -113,6 +114,7 @@ struct Pattern {
     argsort: Argsort<usize>,
     llt: SymbolicLlt<usize>,
     lu: OnceLock<SymbolicLu<usize>>,
+    order: OnceLock<Vec<usize>>,
 }
 
 /// The free-dof pairs of a point's matrix in the order of assembly: (a, b) its local dofs and
@@ -171,6 +173,7 @@ impl Pattern {
             argsort,
             llt,
             lu: OnceLock::new(),
+            order: OnceLock::new(),
         })
     }
 
@@ -179,6 +182,25 @@ impl Pattern {
     fn matrix(&self, entries: &[f64]) -> Result<SparseColMat<usize, f64>, StiffnessError> {
         SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, entries)
             .map_err(|e| StiffnessError::OutOfMemory(format!("{e:?}")))
+    }
+
+    /// K's fill-reducing order (AMD, position to dof), made on first use.
+    fn order(&self) -> Result<&[usize], StiffnessError> {
+        if let Some(o) = self.order.get() {
+            return Ok(o);
+        }
+        let s = factorize_symbolic_cholesky(
+            self.symbolic.as_ref(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| StiffnessError::OutOfMemory(format!("{e:?}")))?;
+        let order = s.perm().map_or_else(
+            || (0..self.symbolic.nrows()).collect(),
+            |p| p.arrays().0.to_vec(),
+        );
+        Ok(self.order.get_or_init(|| order))
     }
 
     /// The symbolic LU, made on first use.
@@ -250,6 +272,13 @@ impl Stiffness {
             factor,
             pattern,
         })
+    }
+
+    /// K's fill-reducing order (AMD): the free dof at each position of the elimination,
+    /// computed on first use and kept. [`crate::lcp::bordered`] eliminates the conditions that
+    /// border K first and K's dofs in this order after them.
+    pub fn fill_order(&self) -> Result<&[usize], StiffnessError> {
+        self.pattern.order()
     }
 
     /// Solves K X = B in place for a block of right-hand sides (columns of `rhs`).

@@ -139,7 +139,9 @@ impl ColumnCache {
 /// `strategy.restarts`, [`restart_on_ray`]), and recovers du = K^-1 (q + Phi dl).
 ///
 /// Lemke reads only the columns of the variables that enter its basis (and of the guessed set),
-/// so with `strategy.lazy_columns` the others are never formed. The solves K^-1 Phi of all the
+/// so with `strategy.lazy_columns` the others are never formed; on the bordered basis of
+/// `strategy.bordered_from` it reads none (only q's shift forms the columns of shifted total
+/// conditions). The solves K^-1 Phi of all the
 /// included conditions are still made first, as one block: measured, single solves on demand
 /// for the columns Lemke reads cost more than the block (they are kept for the later
 /// increments anyway).
@@ -246,7 +248,7 @@ pub fn solve_increment(
             && settings.covering.is_none()
             && Structure { stiff, cs, incl }.is_symmetric() =>
         {
-            match solve_lemke_bordered(&Structure { stiff, cs, incl }, view, settings, guess) {
+            match solve_lemke_bordered(&Structure { stiff, cs, incl }, &qz, settings, guess) {
                 Ok(sol) => sol,
                 Err(spent) => {
                     let mut sol = solve_lemke_warm(view, settings, guess);

@@ -851,6 +851,27 @@ fn non_finite_data_is_a_numerical_breakdown() {
     assert_eq!(s.status, LcpStatus::NumericalBreakdown);
 }
 
+/// The product form's certificate (M applied without its columns) takes the scale of the
+/// terms it was given and |z|_inf as the z scale; its raw values are the dense certificate's.
+#[test]
+fn certificate_of_a_product_uses_its_terms_and_the_size_of_z() {
+    let lcp = lcp_from_rows(&[r(&[2.0, 1.0]), r(&[1.0, 2.0])], &[-5.0, -6.0]);
+    for (z, claimed) in [
+        ([4.0 / 3.0, 7.0 / 3.0], [0.0, 0.0]),
+        ([3.0, 3.0], [0.0, 0.0]),
+        ([-0.1, 3.0], [1.0, 0.0]),
+    ] {
+        let w = epcontact::lcp::certificate::recompute_w(&lcp, &z);
+        let dense = Certificate::compute(&lcp, &z, &claimed);
+        let product = Certificate::of_product(&z, &w, &claimed, 10.0);
+        let z_inf = z.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        assert_eq!((product.w_scale, product.z_scale), (10.0, z_inf));
+        let raw = |c: &Certificate| (c.complementarity, c.min_z, c.min_w, c.residual);
+        assert_eq!(raw(&product), raw(&dense), "z {z:?}");
+        assert_eq!(product.holds(1e-12), dense.holds(1e-12), "z {z:?}");
+    }
+}
+
 #[test]
 fn certificate_detects_violations() {
     let lcp = lcp_from_rows(&[r(&[2.0, 1.0]), r(&[1.0, 2.0])], &[-5.0, -6.0]);

@@ -20,18 +20,30 @@
 //! | 7 | 11,846 | 5,799 | 12.2 ms (symbolic 15.4 ms) | 2.0 ms | 2.1 ms | 20.4 ms |
 //!
 //! (Level 7 was timed on the pattern of A_Z with U_ZZ replaced by a large diagonal; level 5 on
-//! A_Z itself, whose Cholesky reproduced M_ZZ x = r to 8e-10 relative.) faer's general sparse LU
-//! of the bordered matrix is 2 to 5 times slower per solve (level 7: numeric 153 ms, solve
-//! 11.1 ms), so the Cholesky is the factorization used.
+//! A_Z itself, whose Cholesky reproduced M_ZZ x = r to 8e-10 relative; both with faer's AMD
+//! ordering of A_Z.) faer's general sparse LU of the bordered matrix is 2 to 5 times slower per
+//! solve (level 7: numeric 153 ms, solve 11.1 ms), so the Cholesky is the factorization used.
+//!
+//! [`Bordered`] orders the conditions first and K's dofs after them in K's own AMD order, and
+//! builds A_Z's columns directly (K's are already sorted). Timed over a whole footing run
+//! against AMD on each A_Z and a triplet build (instrumented runs, not kept): on level 6
+//! (6,023 dofs, 222 refactors) the symbolic factorizations took 1.09 s against 2.48 s, the
+//! numeric ones 3.15 s against 2.80 s, and the 6,358 solves of entering columns 7.4 s against
+//! 7.3 s; on level 7 the refactors took 21.9 s against 33.2 s before the direct build, of which
+//! the triplets and their sort were 9.4 s.
 //!
 //! Z changes by one condition per pivot: [`Updated`] keeps a reference factor and solves through
 //! the Schur complement of the added and removed conditions.
 
 use crate::assembly::{Conditions, Stiffness};
-use faer::prelude::*;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Mat, Side};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, Mat, Par, Side};
 
 /// Why A_Z could not be formed or factored.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -61,56 +73,152 @@ pub fn u_symmetric(cs: &Conditions, block_of: &[usize], c: usize) -> bool {
 }
 
 /// A_Z for the conditions `z` (indices into the condition system), with its sparse Cholesky.
+///
+/// The elimination order puts the conditions first and K's dofs after them in K's own
+/// fill-reducing order ([`Stiffness::fill_order`]). A yield condition's Phi couples the dofs of
+/// one point's element, which K already couples, so eliminating the conditions first adds no
+/// fill to K's part: what is left is K - Phi_Z U_ZZ^-1 Phi_Z^T on K's pattern (a contact
+/// condition between two bodies adds the coupling of its pair of nodes). No ordering is
+/// computed per factorization. The Cholesky succeeds exactly when A_Z is positive definite, in
+/// any order, and is backward stable in any order.
 pub struct Bordered {
     n: usize,
     a: SparseColMat<usize, f64>,
-    llt: Llt<usize, f64>,
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
 }
 
 impl Bordered {
-    /// Forms A_Z on the free dofs of `stiff` and factors it.
-    pub fn new(stiff: &Stiffness, cs: &Conditions, z: &[usize]) -> Result<Self, BorderedError> {
+    /// Forms A_Z on the free dofs of `stiff` and factors it (`block_of`: the condition system's
+    /// block index).
+    pub fn new(
+        stiff: &Stiffness,
+        cs: &Conditions,
+        block_of: &[usize],
+        z: &[usize],
+    ) -> Result<Self, BorderedError> {
         let map = &stiff.map;
         let n = map.nfree;
-        let k = stiff.k.as_ref();
-        let (cp, ri, v) = (k.col_ptr(), k.row_idx(), k.val());
-        let mut t = Vec::with_capacity(k.compute_nnz() + 40 * z.len());
-        for j in 0..n {
-            t.extend((cp[j]..cp[j + 1]).map(|p| Triplet::new(ri[p], j, v[p])));
-        }
-        let block_of = cs.block_index();
+        let size = n + z.len();
+        let oom = |e: String| BorderedError::OutOfMemory(e);
         let mut pos = vec![usize::MAX; cs.len()];
         for (a, &c) in z.iter().enumerate() {
             pos[c] = a;
         }
-        for (a, &c) in z.iter().enumerate() {
-            if cs.c[c] != cs.phi[c] {
+        // Per condition of Z: Phi on the free dofs (by dof, repeated dofs summed) and U over Z
+        // (by position, symmetrized).
+        let mut phi: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
+        let mut u: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
+        for &c in z {
+            if cs.c[c] != cs.phi[c] || !u_symmetric(cs, block_of, c) {
                 return Err(BorderedError::NotSymmetric(c));
             }
-            for &(g, x) in &cs.phi[c] {
-                if let Some(f) = map.free[g] {
-                    t.push(Triplet::new(f, n + a, x));
-                    t.push(Triplet::new(n + a, f, x));
+            let mut col: Vec<(usize, f64)> = cs.phi[c]
+                .iter()
+                .filter_map(|&(g, x)| map.free[g].map(|f| (f, x)))
+                .collect();
+            col.sort_by_key(|e| e.0);
+            col.dedup_by(|later, kept| {
+                let same = later.0 == kept.0;
+                if same {
+                    kept.1 += later.1;
                 }
-            }
-            if !u_symmetric(cs, &block_of, c) {
-                return Err(BorderedError::NotSymmetric(c));
-            }
+                same
+            });
+            phi.push(col);
             let b = &cs.blocks[block_of[c]];
-            for c2 in (b.start..b.start + b.len).filter(|&c2| pos[c2] != usize::MAX) {
-                let u = 0.5 * (cs.u_entry(&block_of, c, c2) + cs.u_entry(&block_of, c2, c));
-                t.push(Triplet::new(n + a, n + pos[c2], u));
+            let mut row: Vec<(usize, f64)> = (b.start..b.start + b.len)
+                .filter(|&c2| pos[c2] != usize::MAX)
+                .map(|c2| {
+                    let v = 0.5 * (cs.u_entry(block_of, c, c2) + cs.u_entry(block_of, c2, c));
+                    (n + pos[c2], v)
+                })
+                .collect();
+            row.sort_by_key(|e| e.0);
+            u.push(row);
+        }
+        // Phi_Z^T by dof: the rows n + a of each dof's column, a ascending.
+        let mut start = vec![0usize; n + 1];
+        for &(f, _) in phi.iter().flatten() {
+            start[f + 1] += 1;
+        }
+        for f in 0..n {
+            start[f + 1] += start[f];
+        }
+        let mut fill = start.clone();
+        let mut by_dof = vec![(0usize, 0.0f64); start[n]];
+        for (a, col) in phi.iter().enumerate() {
+            for &(f, x) in col {
+                by_dof[fill[f]] = (n + a, x);
+                fill[f] += 1;
             }
         }
-        let size = n + z.len();
-        let oom = |e: String| BorderedError::OutOfMemory(e);
-        let a = SparseColMat::<usize, f64>::try_new_from_triplets(size, size, &t)
-            .map_err(|e| oom(format!("{e:?}")))?;
-        let symbolic =
-            SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| oom(format!("{e:?}")))?;
-        let llt = Llt::try_new_with_symbolic(symbolic, a.as_ref(), Side::Lower)
+        // A_Z column by column, rows ascending: K's column and Phi_Z^T's for a dof, Phi and U
+        // for a condition.
+        let k = stiff.k.as_ref();
+        let (cp, ri, kv) = (k.col_ptr(), k.row_idx(), k.val());
+        let nnz = cp[n] + 2 * by_dof.len() + u.iter().map(Vec::len).sum::<usize>();
+        let (mut col_ptr, mut rows, mut vals) = (
+            Vec::with_capacity(size + 1),
+            Vec::with_capacity(nnz),
+            Vec::with_capacity(nnz),
+        );
+        col_ptr.push(0);
+        for j in 0..n {
+            rows.extend_from_slice(&ri[cp[j]..cp[j + 1]]);
+            vals.extend_from_slice(&kv[cp[j]..cp[j + 1]]);
+            rows.extend(by_dof[start[j]..start[j + 1]].iter().map(|e| e.0));
+            vals.extend(by_dof[start[j]..start[j + 1]].iter().map(|e| e.1));
+            col_ptr.push(rows.len());
+        }
+        for (col, row) in phi.iter().zip(&u) {
+            for &(r, x) in col.iter().chain(row) {
+                rows.push(r);
+                vals.push(x);
+            }
+            col_ptr.push(rows.len());
+        }
+        let a = SparseColMat::new(
+            SymbolicSparseColMat::new_checked(size, size, col_ptr, None, rows),
+            vals,
+        );
+        let order = stiff.fill_order().map_err(|e| oom(e.to_string()))?;
+        let fwd: Vec<usize> = (n..size).chain(order.iter().copied()).collect();
+        let mut inv = vec![0; size];
+        for (i, &f) in fwd.iter().enumerate() {
+            inv[f] = i;
+        }
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, size)),
+            Default::default(),
+        )
+        .map_err(|e| oom(format!("{e:?}")))?;
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(symbolic.len_val())
+            .map_err(|e| oom(e.to_string()))?;
+        values.resize(symbolic.len_val(), 0.0);
+        let scratch = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut mem = MemBuffer::try_new(scratch).map_err(|e| oom(format!("{e:?}")))?;
+        symbolic
+            .factorize_numeric_llt(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
             .map_err(|e| BorderedError::NotPositiveDefinite(format!("{e:?}")))?;
-        Ok(Bordered { n, a, llt })
+        Ok(Bordered {
+            n,
+            a,
+            symbolic,
+            values,
+        })
     }
 
     /// x with M_ZZ x = r and y = -K^-1 Phi_Z x, after one step of iterative refinement on A_Z. (the tests' check of the solve paths).
@@ -139,7 +247,15 @@ impl Bordered {
 
     /// A_Z^-1 rhs from the factor alone.
     fn solve_unrefined(&self, mut rhs: Mat<f64>) -> Mat<f64> {
-        self.llt.solve_in_place(rhs.as_mut());
+        let scratch = self
+            .symbolic
+            .solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
+            Conj::No,
+            rhs.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut MemBuffer::new(scratch)),
+        );
         rhs
     }
 }
@@ -181,6 +297,8 @@ pub struct Updated<'a> {
     pos0: Vec<usize>,
     /// The changes with A0^-1 of their border column.
     changes: Vec<(Change, Mat<f64>)>,
+    /// Their Schur complement C - V^T G ([`Updated::correct`]), kept along with them.
+    schur: Mat<f64>,
     /// The current Z and the position in it of every condition (usize::MAX outside).
     current: Vec<usize>,
     at: Vec<usize>,
@@ -196,7 +314,7 @@ impl<'a> Updated<'a> {
         block_of: &'a [usize],
         z0: &[usize],
     ) -> Result<Self, BorderedError> {
-        let base = Bordered::new(stiff, cs, z0)?;
+        let base = Bordered::new(stiff, cs, block_of, z0)?;
         let mut pos0 = vec![usize::MAX; cs.len()];
         for (a, &c) in z0.iter().enumerate() {
             pos0[c] = a;
@@ -210,6 +328,7 @@ impl<'a> Updated<'a> {
             z0: z0.to_vec(),
             pos0,
             changes: Vec::new(),
+            schur: Mat::zeros(0, 0),
             current: z0.to_vec(),
             at,
             fixed: None,
@@ -279,8 +398,8 @@ impl<'a> Updated<'a> {
         self.add_solved(c, g);
     }
 
-    /// [`Updated::add`] with `g` = [`Updated::border_solve`] of c already made (None if c is in
-    /// Z0: a removal is undone).
+    /// Condition `c` enters Z as in the tests' `Updated::add`, with `g` =
+    /// [`Updated::border_solve`] of c already made (None if c is in Z0: a removal is undone).
     pub fn add_solved(&mut self, c: usize, g: Option<Mat<f64>>) {
         self.apply(Change::Removed(c), Change::Added(c), g);
     }
@@ -288,13 +407,34 @@ impl<'a> Updated<'a> {
     /// Undoes the change `undo` if it is recorded, else records `change` with its border solve
     /// (`g` if already made).
     fn apply(&mut self, undo: Change, change: Change, g: Option<Mat<f64>>) {
+        let p = self.changes.len();
         if let Some(k) = self.changes.iter().position(|(ch, _)| *ch == undo) {
             self.changes.remove(k);
+            let skip = |i: usize| i + usize::from(i >= k);
+            self.schur = Mat::from_fn(p - 1, p - 1, |l, m| self.schur[(skip(l), skip(m))]);
         } else {
             let g = g.unwrap_or_else(|| self.base.solve_unrefined(self.border(change)));
             self.changes.push((change, g));
+            self.schur = Mat::from_fn(p + 1, p + 1, |l, m| {
+                if l < p && m < p {
+                    self.schur[(l, m)]
+                } else {
+                    self.schur_entry(l, m)
+                }
+            });
         }
         self.relayout();
+    }
+
+    /// Entry (l, m) of the changes' Schur complement: U among added conditions, minus
+    /// v_l^T A0^-1 v_m.
+    fn schur_entry(&self, l: usize, m: usize) -> f64 {
+        let (chl, chm) = (self.changes[l].0, self.changes[m].0);
+        let u = match (chl.added(), chm.added()) {
+            (Some(i), Some(j)) => self.cs.u_entry(self.block_of, i, j),
+            _ => 0.0,
+        };
+        u - self.border_dot(chl, self.changes[m].1.col_as_slice(0))
     }
 
     /// A0^-1 [Phi_j; U_Z0,j]: the border column of condition j solved with the reference. Its
@@ -375,19 +515,56 @@ impl<'a> Updated<'a> {
         (xz, y)
     }
 
-    /// [`Updated::solve`] for the columns of `r` (|Z| x k): the columns [y; x] (y on the free
-    /// dofs, then x over the current Z).
+    /// The tests' `Updated::solve` for the columns of `r` (|Z| x k): the columns [y; x] (y on
+    /// the free dofs, then x over the current Z).
     pub fn solve_cols(&self, r: &Mat<f64>) -> Mat<f64> {
+        self.correct(self.reference_solve(r), |c, col| r[(self.at[c], col)])
+    }
+
+    /// [`Updated::solve_cols`] for one right-hand side `r`, with the fixed one's solve
+    /// ([`Updated::solve_fixed`]) as the second column.
+    ///
+    /// # Panics
+    /// If no fixed right-hand side is set.
+    pub fn solve_with_fixed(&self, r: &[f64]) -> Mat<f64> {
+        let w = self.reference_solve(&Mat::from_fn(r.len(), 1, |i, _| r[i]));
+        self.correct_with_fixed(w, |c| r[self.at[c]])
+    }
+
+    /// A0^-1 of the right-hand sides `r` over the current Z, put on the rows of Z0 (0 on the
+    /// dofs and on the removed conditions).
+    fn reference_solve(&self, r: &Mat<f64>) -> Mat<f64> {
         let (n, size, k) = (self.base.n, self.base.a.nrows(), r.ncols());
         let b = Mat::from_fn(size, k, |i, col| match i.checked_sub(n) {
             Some(a) if self.at[self.z0[a]] != usize::MAX => r[(self.at[self.z0[a]], col)],
             _ => 0.0,
         });
-        let w = self.base.solve_unrefined(b);
-        self.correct(w, |c, col| r[(self.at[c], col)])
+        self.base.solve_unrefined(b)
     }
 
-    /// [`Updated::solve`] for the fixed right-hand side (over the current Z) of
+    /// [`Updated::correct`] of w (one column, `r(c)` the right-hand side of an added condition
+    /// c) together with the fixed right-hand side's w, in one pass over the changes: the
+    /// columns [y; x] of both.
+    ///
+    /// # Panics
+    /// If no fixed right-hand side is set.
+    pub fn correct_with_fixed(&self, w: Mat<f64>, r: impl Fn(usize) -> f64) -> Mat<f64> {
+        let (values, fw) = self.fixed.as_ref().expect("a fixed right-hand side");
+        let both = Mat::from_fn(
+            w.nrows(),
+            2,
+            |i, col| {
+                if col == 0 {
+                    w[(i, 0)]
+                } else {
+                    fw[(i, 0)]
+                }
+            },
+        );
+        self.correct(both, |c, col| if col == 0 { r(c) } else { values[c] })
+    }
+
+    /// The tests' `Updated::solve` for the fixed right-hand side (over the current Z) of
     /// [`Updated::set_fixed`].
     ///
     /// # Panics
@@ -404,24 +581,16 @@ impl<'a> Updated<'a> {
         let p = self.changes.len();
         let mut xi = Mat::<f64>::zeros(p, k);
         if p > 0 {
-            let s = Mat::from_fn(p, p, |l, m| {
-                let (chl, chm) = (self.changes[l].0, self.changes[m].0);
-                let u = match (chl.added(), chm.added()) {
-                    (Some(i), Some(j)) => self.cs.u_entry(self.block_of, i, j),
-                    _ => 0.0,
-                };
-                u - self.border_dot(chl, self.changes[m].1.col_as_slice(0))
-            });
             xi = Mat::from_fn(p, k, |l, col| {
                 let ch = self.changes[l].0;
                 ch.added().map_or(0.0, |j| r(j, col)) - self.border_dot(ch, x.col_as_slice(col))
             });
-            faer::linalg::solvers::Solve::solve_in_place(&s.partial_piv_lu(), xi.as_mut());
-            for col in 0..k {
-                let xc = x.col_as_slice_mut(col);
-                for (l, (_, g)) in self.changes.iter().enumerate() {
+            faer::linalg::solvers::Solve::solve_in_place(&self.schur.partial_piv_lu(), xi.as_mut());
+            // By change, then column: each border solve is read once from memory.
+            for (l, (_, g)) in self.changes.iter().enumerate() {
+                for col in 0..k {
                     let f = xi[(l, col)];
-                    for (xv, gv) in xc.iter_mut().zip(g.col_as_slice(0)) {
+                    for (xv, gv) in x.col_as_slice_mut(col).iter_mut().zip(g.col_as_slice(0)) {
                         *xv -= gv * f;
                     }
                 }
@@ -517,13 +686,15 @@ mod tests {
     #[test]
     fn solves_the_schur_complement_and_gives_the_displacement() {
         let (stiff, cs) = system([3.0, 0.5, 0.5, 4.0], [0.0, 1.0]);
-        let b = Bordered::new(&stiff, &cs, &[0, 1]).unwrap();
+        let b = Bordered::new(&stiff, &cs, &cs.block_index(), &[0, 1]).unwrap();
         let (x, y) = b.solve(&[1.0, 2.0]);
         let close = |v: &[f64], e: [f64; 2]| v.iter().zip(e).all(|(a, b)| (a - b).abs() < 1e-14);
         assert!(close(&x, [0.8, 1.2]), "{x:?}");
         assert!(close(&y, [-2.0, -3.2]), "{y:?}");
         // One condition alone: M_00 = 2, x = 1 / 2, y = -K^-1 e_0 / 2.
-        let (x, y) = Bordered::new(&stiff, &cs, &[0]).unwrap().solve(&[1.0]);
+        let (x, y) = Bordered::new(&stiff, &cs, &cs.block_index(), &[0])
+            .unwrap()
+            .solve(&[1.0]);
         assert!(
             (x[0] - 0.5).abs() < 1e-15 && close(&y, [-0.5, -0.5]),
             "{x:?} {y:?}"
@@ -547,7 +718,9 @@ mod tests {
             let z = up.current().to_vec();
             let r: Vec<f64> = (0..z.len()).map(|i| 1.0 + i as f64).collect();
             let (x, y) = up.solve(&r);
-            let (xe, ye) = Bordered::new(&stiff, &cs, &z).unwrap().solve(&r);
+            let (xe, ye) = Bordered::new(&stiff, &cs, &cs.block_index(), &z)
+                .unwrap()
+                .solve(&r);
             let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(p, q)| (p - q).abs() < 1e-13);
             assert!(
                 close(&x, &xe) && close(&y, &ye),
@@ -578,12 +751,16 @@ mod tests {
     #[test]
     fn refuses_an_indefinite_or_unsymmetric_block() {
         let (stiff, cs) = system([3.0, 0.5, 0.5, 2.0], [0.0, 1.0]);
-        let e = Bordered::new(&stiff, &cs, &[0, 1]).err().unwrap();
+        let e = Bordered::new(&stiff, &cs, &cs.block_index(), &[0, 1])
+            .err()
+            .unwrap();
         assert!(matches!(e, BorderedError::NotPositiveDefinite(_)), "{e}");
         let (stiff, cs) = system([3.0, 0.5, 0.5, 4.0], [0.5, 1.0]);
-        let e = Bordered::new(&stiff, &cs, &[0, 1]).err().unwrap();
+        let e = Bordered::new(&stiff, &cs, &cs.block_index(), &[0, 1])
+            .err()
+            .unwrap();
         assert!(matches!(e, BorderedError::NotSymmetric(1)), "{e}");
         // Without condition 1 the block is symmetric again.
-        assert!(Bordered::new(&stiff, &cs, &[0]).is_ok());
+        assert!(Bordered::new(&stiff, &cs, &cs.block_index(), &[0]).is_ok());
     }
 }

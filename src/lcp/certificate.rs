@@ -22,6 +22,10 @@
 //!   multipliers are dimensionless, contact openings lengths), the relative z values depend on the
 //!   length unit; the raw ones and every w value do not.
 //!
+//! An M applied as a product without its columns (M = U - Phi^T K^-1 Phi on the bordered basis,
+//! [`super::lemke_bordered`]) has no |M|_inf to hand: [`Certificate::of_product`] takes instead
+//! the terms of its own evaluation of q + M z as `w_scale` and |z|_inf as `z_scale`.
+//!
 //! A scale that is exactly 0 (all data zero) is replaced by 1 so that the relative values stay
 //! finite; in that case every raw value is itself 0 for a correct solution.
 //!
@@ -119,12 +123,32 @@ impl Certificate {
         let norm_m = matrix_inf_norm(lcp);
         let qmax = vec_inf_norm(lcp.q);
         let zmax = vec_inf_norm(z);
-        let w_scale = nonzero_or_one(qmax.max(norm_m * zmax));
-        let z_scale = nonzero_or_one(if norm_m > 0.0 {
+        let w_scale = qmax.max(norm_m * zmax);
+        let z_scale = if norm_m > 0.0 {
             zmax.max(qmax / norm_m)
         } else {
             zmax
-        });
+        };
+        Self::of_w(z, &w_exact, w, w_scale, z_scale)
+    }
+
+    /// The certificate of z from w = q + M z evaluated without forming M's columns, for
+    /// an M = U - Phi^T K^-1 Phi applied as a product ([`super::lemke_bordered`]): `w_exact` is
+    /// that w, and `terms` bounds the terms it summed, max(|q|_inf, max_i (|U_i| |z| +
+    /// |Phi_i|^T |K^-1 Phi z|)), which is its `w_scale` (the rounding scale of that
+    /// evaluation, where the dense one's is |M|_inf |z|_inf). `z_scale` is |z|_inf: no smaller
+    /// than the dense one's when z != 0, so the relative z values are no more lenient; with
+    /// z = 0 they are 0 in both.
+    pub fn of_product(z: &[f64], w_exact: &[f64], w: &[f64], terms: f64) -> Self {
+        Self::of_w(z, w_exact, w, terms, vec_inf_norm(z))
+    }
+
+    /// The certificate from the recomputed w and the two scales (0 replaced by 1).
+    fn of_w(z: &[f64], w_exact: &[f64], w: &[f64], w_scale: f64, z_scale: f64) -> Self {
+        let n = z.len();
+        assert_eq!(w_exact.len(), n, "w has the wrong length");
+        assert_eq!(w.len(), n, "w has the wrong length");
+        let (w_scale, z_scale) = (nonzero_or_one(w_scale), nonzero_or_one(z_scale));
 
         let mut complementarity = 0.0f64;
         let mut rel_complementarity = 0.0f64;

@@ -681,12 +681,7 @@ fn start_point(q: &[f64]) -> Point {
 /// The solution for the point a path ended at: w recomputed as q + M z, the certificate of z and
 /// of the basis's own w (its `residual` is how far the basis's w has drifted from q + M z: the
 /// rounding of the pivots, after refinement when solved), `Solved` only if the certificate holds.
-pub(super) fn finish(
-    lcp: LcpView,
-    (z, w_basis): Point,
-    status: LcpStatus,
-    pivots: usize,
-) -> LcpSolution {
+fn finish(lcp: LcpView, (z, w_basis): Point, status: LcpStatus, pivots: usize) -> LcpSolution {
     let w = certificate::recompute_w(lcp, &z);
     let cert = Certificate::compute(lcp, &z, &w_basis);
     let status = if status == LcpStatus::Solved && !cert.holds(ACCEPT_TOLERANCE) {

@@ -9,11 +9,15 @@
 //! w are Z itself: M_ZZ x_Z = -a_Z, then x_i = a_i + M_iZ x_Z for a basic w_i. With z0 basic they
 //! are Z and the one index p whose w and z are both nonbasic: x_Z = s - t x0 with
 //! M_ZZ s = -a_Z and M_ZZ t = d_Z (d is fixed along the path, so t costs no solve of its own,
-//! [`Updated::solve_fixed`]), and row p gives x0. Every M_iZ x_Z is U_iZ x_Z + Phi_i^T y with
+//! [`Updated::solve_fixed`], and its Schur step is made with s's, [`Updated::correct_with_fixed`]),
+//! and row p gives x0. Every M_iZ x_Z is U_iZ x_Z + Phi_i^T y with
 //! y = -K^-1 Phi_Z x_Z from the same solve. An entering z_j's column comes from the solve of its
 //! border column, which is also what Z's update needs; an entering w_p's needs no solve. So a
 //! pivot costs about one sparse solve (two when a condition of the reference leaves Z) and one
-//! pass over the rows, and no column of M is formed.
+//! pass over the rows. The covering vector d = B 1 at the start and the final w = q + M z are
+//! products with M, one refined solve with K each (`State::product`), and the final
+//! certificate is that of the product form ([`Certificate::of_product`]): no column of M is
+//! formed.
 //!
 //! The lexicographic ratio test reads columns of B^-1: those it computed for a tie and those
 //! a leaving w frees, the [`LEX_COLUMNS`] of smallest index, are kept and updated by every
@@ -27,8 +31,9 @@
 //! one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
 
 use super::bordered::Updated;
-use super::lemke::{finish, LemkeSettings, TIE_TOLERANCE};
-use super::{LcpSolution, LcpStatus, LcpView};
+use super::certificate::Certificate;
+use super::lemke::{LemkeSettings, ACCEPT_TOLERANCE, TIE_TOLERANCE};
+use super::{LcpSolution, LcpStatus};
 use crate::assembly::{Conditions, Stiffness};
 use faer::Mat;
 
@@ -64,6 +69,43 @@ impl Structure<'_> {
     }
 }
 
+/// The rows of the LCP in compressed form: Phi_i on the free dofs and U_ij over the rows j of
+/// i's block (the LCP rows of its block's included conditions).
+struct Rows {
+    phi_ptr: Vec<usize>,
+    phi: Vec<(usize, f64)>,
+    u_ptr: Vec<usize>,
+    u: Vec<(usize, f64)>,
+}
+
+impl Rows {
+    fn new(s: &Structure, block_of: &[usize], row_of: &[usize]) -> Self {
+        let cs = s.cs;
+        let mut r = Rows {
+            phi_ptr: vec![0],
+            phi: Vec::new(),
+            u_ptr: vec![0],
+            u: Vec::new(),
+        };
+        for &c in s.incl {
+            r.phi.extend(
+                cs.phi[c]
+                    .iter()
+                    .filter_map(|&(g, v)| s.stiff.map.free[g].map(|f| (f, v))),
+            );
+            r.phi_ptr.push(r.phi.len());
+            let b = &cs.blocks[block_of[c]];
+            r.u.extend(
+                (b.start..b.start + b.len)
+                    .filter(|&c2| row_of[c2] != NONE)
+                    .map(|c2| (row_of[c2], cs.u_entry(block_of, c, c2))),
+            );
+            r.u_ptr.push(r.u.len());
+        }
+        r
+    }
+}
+
 struct State<'a> {
     s: &'a Structure<'a>,
     m: usize,
@@ -75,9 +117,8 @@ struct State<'a> {
     upd: Updated<'a>,
     /// LCP row of each condition (NONE outside).
     row_of: Vec<usize>,
-    block_of: &'a [usize],
-    /// Phi_i on the free dofs of each row.
-    phi_free: Vec<Vec<(usize, f64)>>,
+    /// Phi and U by LCP row.
+    rows: Rows,
     d: Vec<f64>,
     b: Vec<f64>,
     /// Columns of B^-1 (by index, ascending) for the lexicographic test.
@@ -85,28 +126,71 @@ struct State<'a> {
 }
 
 impl State<'_> {
-    /// sum_k M_i,Z[k] x_k = U_iZ x + Phi_i^T y (y = -K^-1 Phi_Z x).
+    /// sum_k M_i,Z[k] x_k = U_iZ x + Phi_i^T y (y = -K^-1 Phi_Z x), from x by LCP row
+    /// ([`State::by_row`]).
     fn m_row(&self, i: usize, x: &[f64], y: &[f64]) -> f64 {
-        let cs = self.s.cs;
-        let c = self.s.incl[i];
-        let b = &cs.blocks[self.block_of[c]];
-        let u: f64 = (b.start..b.start + b.len)
-            .filter_map(|c2| {
-                self.upd
-                    .position(c2)
-                    .map(|k| cs.u_entry(self.block_of, c, c2) * x[k])
-            })
+        let r = &self.rows;
+        let u: f64 = r.u[r.u_ptr[i]..r.u_ptr[i + 1]]
+            .iter()
+            .map(|&(j, v)| v * x[j])
             .sum();
-        let phi: f64 = self.phi_free[i].iter().map(|&(f, v)| v * y[f]).sum();
+        let phi: f64 = r.phi[r.phi_ptr[i]..r.phi_ptr[i + 1]]
+            .iter()
+            .map(|&(f, v)| v * y[f])
+            .sum();
         u + phi
+    }
+
+    /// x over the current Z, put on the LCP rows (0 elsewhere).
+    fn by_row(&self, x: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.m];
+        for (&c, &v) in self.upd.current().iter().zip(x) {
+            out[self.row_of[c]] = v;
+        }
+        out
+    }
+
+    /// M v over all rows, M = U - Phi^T K^-1 Phi applied without forming a column (one refined
+    /// solve with K), and per row the sum of the magnitudes of its terms,
+    /// |U_i| |v| + |Phi_i|^T |K^-1 Phi v| (the rounding scale of the product).
+    fn product(&self, v: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let r = &self.rows;
+        let mut f = vec![0.0; self.s.stiff.map.nfree];
+        for (i, &vi) in v.iter().enumerate().filter(|(_, &vi)| vi != 0.0) {
+            for &(dof, p) in &r.phi[r.phi_ptr[i]..r.phi_ptr[i + 1]] {
+                f[dof] += p * vi;
+            }
+        }
+        let y: Vec<f64> = self.s.stiff.solve(&f).iter().map(|x| -x).collect();
+        let terms = (0..self.m)
+            .map(|i| {
+                let u: f64 = r.u[r.u_ptr[i]..r.u_ptr[i + 1]]
+                    .iter()
+                    .map(|&(j, x)| (x * v[j]).abs())
+                    .sum();
+                let phi: f64 = r.phi[r.phi_ptr[i]..r.phi_ptr[i + 1]]
+                    .iter()
+                    .map(|&(dof, p)| (p * y[dof]).abs())
+                    .sum();
+                u + phi
+            })
+            .collect();
+        ((0..self.m).map(|i| self.m_row(i, v, &y)).collect(), terms)
     }
 
     /// B^-1 a, by basis row.
     fn solve(&self, a: &[f64]) -> Vec<f64> {
-        let zj: Vec<usize> = self.upd.current().iter().map(|&c| self.row_of[c]).collect();
-        let sol = self
+        let r: Vec<f64> = self
             .upd
-            .solve_cols(&Mat::from_fn(zj.len(), 1, |k, _| -a[zj[k]]));
+            .current()
+            .iter()
+            .map(|&c| -a[self.row_of[c]])
+            .collect();
+        let sol = if self.z0_row == NONE {
+            self.upd.solve_cols(&Mat::from_fn(r.len(), 1, |k, _| r[k]))
+        } else {
+            self.upd.solve_with_fixed(&r)
+        };
         self.assemble(sol, |i, s, y| a[i] + self.m_row(i, s, y))
     }
 
@@ -115,17 +199,27 @@ impl State<'_> {
     /// has no part on Z; a z_j's column comes from its border solve
     /// ([`Updated::border_solve`]): A_e = -M_j, and no column of M is formed.
     fn entering(&self, e: usize) -> (Vec<f64>, Option<Mat<f64>>) {
-        let (m, n) = (self.m, self.s.stiff.map.nfree);
+        let m = self.m;
         if e < m {
-            let zero = Mat::zeros(n + self.upd.current().len(), 1);
+            let t = self.upd.solve_fixed();
+            let sol = Mat::from_fn(
+                t.nrows(),
+                2,
+                |i, col| if col == 0 { 0.0 } else { t[(i, 0)] },
+            );
             return (
-                self.assemble(zero, |i, _, _| f64::from(u8::from(i == e))),
+                self.assemble(sol, |i, _, _| f64::from(u8::from(i == e))),
                 None,
             );
         }
         let cj = self.s.incl[e - m];
         let g = self.upd.border_solve(cj);
-        let sol = self.upd.correct(g.clone(), |c, _| self.upd.u(c, cj));
+        let sol = if self.z0_row == NONE {
+            self.upd.correct(g.clone(), |c, _| self.upd.u(c, cj))
+        } else {
+            self.upd
+                .correct_with_fixed(g.clone(), |c| self.upd.u(c, cj))
+        };
         // a_i + (M s)_i with a = -M_j: -U_ij + U_iZ s + Phi_i^T y, y = K^-1 (Phi_j - Phi_Z s).
         let col = self.assemble(sol, |i, s, y| {
             self.m_row(i, s, y) - self.upd.u(self.s.incl[i], cj)
@@ -133,13 +227,16 @@ impl State<'_> {
         (col, Some(g))
     }
 
-    /// The basic values from [y_s; s] over Z, with h(i, s, y_s) = a_i + (M s)_i for a row i:
-    /// x_Z = s - t x0 with t the covering vector's fixed solve and x0 from row p when z0 is
-    /// basic, then x_i = a_i + M_iZ x_Z + d_i x0 for the basic w's.
+    /// The basic values from [y_s; s] over Z (the first column of `sol`), with
+    /// h(i, s, y_s) = a_i + (M s)_i for a row i (s by LCP row, [`State::by_row`]):
+    /// x_Z = s - t x0 with t the covering vector's fixed solve (the second column of `sol`,
+    /// present when z0 is basic) and x0 from row p when z0 is basic, then
+    /// x_i = a_i + M_iZ x_Z + d_i x0 for the basic w's.
     fn assemble(&self, sol: Mat<f64>, h: impl Fn(usize, &[f64], &[f64]) -> f64) -> Vec<f64> {
         let n = self.s.stiff.map.nfree;
         let (ys, s) = sol.col_as_slice(0).split_at(n);
         let zj: Vec<usize> = self.upd.current().iter().map(|&c| self.row_of[c]).collect();
+        let sr = self.by_row(s);
         let mut out = vec![0.0; self.m];
         if self.z0_row == NONE {
             for (k, &j) in zj.iter().enumerate() {
@@ -147,7 +244,7 @@ impl State<'_> {
             }
             for i in 0..self.m {
                 if self.w_row[i] != NONE {
-                    out[self.w_row[i]] = h(i, s, ys);
+                    out[self.w_row[i]] = h(i, &sr, ys);
                 }
             }
             return out;
@@ -155,16 +252,16 @@ impl State<'_> {
         let p = (0..self.m)
             .find(|&i| self.w_row[i] == NONE && self.z_row[i] == NONE)
             .expect("z0 basic leaves one index with w and z nonbasic");
-        let fixed = self.upd.solve_fixed();
-        let (yt, t) = fixed.col_as_slice(0).split_at(n);
-        let x0 = -h(p, s, ys) / (self.d[p] - self.m_row(p, t, yt));
+        let (yt, t) = sol.col_as_slice(1).split_at(n);
+        let tr = self.by_row(t);
+        let x0 = -h(p, &sr, ys) / (self.d[p] - self.m_row(p, &tr, yt));
         for (k, &j) in zj.iter().enumerate() {
             out[self.z_row[j]] = s[k] - t[k] * x0;
         }
         out[self.z0_row] = x0;
         for i in 0..self.m {
             if self.w_row[i] != NONE {
-                out[self.w_row[i]] = h(i, s, ys) - x0 * (self.m_row(i, t, yt) - self.d[i]);
+                out[self.w_row[i]] = h(i, &sr, ys) - x0 * (self.m_row(i, &tr, yt) - self.d[i]);
             }
         }
         out
@@ -415,11 +512,11 @@ impl State<'_> {
 /// (which walks the same path again with its own rounding scales, then its cold start).
 pub fn solve_lemke_bordered(
     s: &Structure,
-    lcp: LcpView,
+    q: &[f64],
     settings: &LemkeSettings,
     guess: &[bool],
 ) -> Result<LcpSolution, usize> {
-    let m = lcp.q.len();
+    let m = q.len();
     let g: Vec<usize> = (0..m).filter(|&i| guess[i]).collect();
     let z0: Vec<usize> = g.iter().map(|&i| s.incl[i]).collect();
     let block_of = s.cs.block_index();
@@ -430,6 +527,7 @@ pub fn solve_lemke_bordered(
     for (i, &c) in s.incl.iter().enumerate() {
         row_of[c] = i;
     }
+    let rows = Rows::new(s, &block_of, &row_of);
     let mut st = State {
         s,
         m,
@@ -439,27 +537,31 @@ pub fn solve_lemke_bordered(
         z0_row: NONE,
         upd,
         row_of,
-        block_of: &block_of,
-        phi_free: s
-            .incl
-            .iter()
-            .map(|&c| {
-                s.cs.phi[c]
-                    .iter()
-                    .filter_map(|&(g, v)| s.stiff.map.free[g].map(|f| (f, v)))
-                    .collect()
-            })
-            .collect(),
+        rows,
         d: vec![0.0; m],
         b: Vec::new(),
         lex: Vec::new(),
     };
-    st.b = st.solve(lcp.q);
-    let q_scale = lcp.q.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    st.b = st.solve(q);
+    let q_scale = q.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     let done = |st: &State, pivots: usize| {
-        let sol = finish(lcp, st.point(), LcpStatus::Solved, pivots);
-        if sol.status == LcpStatus::Solved {
-            Ok(sol)
+        let (z, w_basis) = st.point();
+        let (mz, terms) = st.product(&z);
+        let w: Vec<f64> = q.iter().zip(&mz).map(|(q, v)| q + v).collect();
+        let q_terms = q
+            .iter()
+            .zip(&terms)
+            .fold(0.0f64, |a, (q, t)| a.max(q.abs()).max(*t));
+        let certificate = Certificate::of_product(&z, &w, &w_basis, q_terms);
+        if certificate.holds(ACCEPT_TOLERANCE) {
+            Ok(LcpSolution {
+                z,
+                w,
+                status: LcpStatus::Solved,
+                pivots,
+                certificate,
+                basis: None,
+            })
         } else {
             Err(pivots)
         }
@@ -471,13 +573,10 @@ pub fn solve_lemke_bordered(
         return done(&st, 0);
     }
     // d = B 1: 1 on the basic w's rows, minus the sum of the basic z's columns.
-    for (i, di) in st.d.iter_mut().enumerate() {
-        *di = if guess[i] { 0.0 } else { 1.0 };
-    }
-    for &j in &g {
-        for (di, mij) in st.d.iter_mut().zip(lcp.m.column(j)) {
-            *di -= mij;
-        }
+    let in_g: Vec<f64> = guess.iter().map(|&a| f64::from(u8::from(a))).collect();
+    st.d = st.product(&in_g).0;
+    for (di, &a) in st.d.iter_mut().zip(&in_g) {
+        *di = 1.0 - a - *di;
     }
     let mut fixed = vec![0.0; s.cs.len()];
     for (i, &c) in s.incl.iter().enumerate() {
@@ -518,7 +617,7 @@ pub fn solve_lemke_bordered(
         pivots += 1;
         if left == 2 * m {
             // Refinement: the basic values from the final basis afresh.
-            st.b = st.solve(lcp.q);
+            st.b = st.solve(q);
             return done(&st, pivots);
         }
     }
@@ -576,8 +675,8 @@ mod tests {
                 [true, true, true, false],
             ] {
                 let dense = solve_lemke_warm(&lcp, &settings, &guess);
-                let sparse = solve_lemke_bordered(&s, (&lcp).into(), &settings, &guess)
-                    .unwrap_or_else(|p| {
+                let sparse =
+                    solve_lemke_bordered(&s, &lcp.q, &settings, &guess).unwrap_or_else(|p| {
                         panic!("q {q:?} guess {guess:?}: no solution after {p} pivots")
                     });
                 assert_eq!(dense.status, LcpStatus::Solved);
@@ -593,6 +692,18 @@ mod tests {
                     sparse.z, dense.z
                 );
                 assert!(sparse.certificate.holds(1e-12), "{:?}", sparse.certificate);
+                // Its w = q + M z, from one solve with K instead of M's columns, is the dense
+                // path's (terms of order 10, so rounding of order 1e-15).
+                let w_close = sparse
+                    .w
+                    .iter()
+                    .zip(&dense.w)
+                    .all(|(a, b)| (a - b).abs() < 1e-12);
+                assert!(
+                    w_close,
+                    "q {q:?} guess {guess:?}: {:?} {:?}",
+                    sparse.w, dense.w
+                );
             }
         }
     }
@@ -618,8 +729,6 @@ mod tests {
             m: Mat::from_fn(1, 1, |_, _| -1.0),
             q: vec![-1.0],
         };
-        assert!(
-            solve_lemke_bordered(&s, (&lcp).into(), &LemkeSettings::default(), &[false]).is_err()
-        );
+        assert!(solve_lemke_bordered(&s, &lcp.q, &LemkeSettings::default(), &[false]).is_err());
     }
 }

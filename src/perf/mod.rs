@@ -649,8 +649,11 @@ fn write_all(
            Lemke from the last pass's final basis, extended by the added conditions; from \
            {bordered} rows on, an LCP of a symmetric condition system, C = Phi^T as on this \
            footing, holds Lemke's basis as the sparse Cholesky of K bordered by the basic \
-           conditions, updated by Schur complements and refactored every {refactor} changes, \
-           so that a pivot costs about one sparse solve: `lcp::lemke_bordered`). Below that \
+           conditions (the conditions eliminated first, K's dofs after them in K's own \
+           ordering), updated by Schur complements and refactored every {refactor} changes, \
+           so that a pivot costs about one sparse solve, and forms no column of M (the \
+           covering vector and the certificate's q + M z are products with M, one solve with K \
+           each): `lcp::lemke_bordered`). Below that \
            (and in `paper`) Lemke stores only the \
            columns of B^-1 that are not unit vectors (those of the basic z's and z0), so a pivot \
            costs O(m s) for s stored columns; `pdas` = `fast` with \
