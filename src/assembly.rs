@@ -184,7 +184,8 @@ impl Pattern {
             .map_err(|e| StiffnessError::OutOfMemory(format!("{e:?}")))
     }
 
-    /// K's fill-reducing order (AMD, position to dof), made on first use.
+    /// K's fill-reducing order (AMD, position to dof), made on first use (the one `llt` holds,
+    /// with the same defaults: faer's `SymbolicLlt` does not give it out).
     fn order(&self) -> Result<&[usize], StiffnessError> {
         if let Some(o) = self.order.get() {
             return Ok(o);

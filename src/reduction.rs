@@ -141,7 +141,7 @@ impl ColumnCache {
 /// Lemke reads only the columns of the variables that enter its basis (and of the guessed set),
 /// so with `strategy.lazy_columns` the others are never formed; on the bordered basis of
 /// `strategy.bordered_from` it reads none (only q's shift forms the columns of shifted total
-/// conditions). The solves K^-1 Phi of all the
+/// conditions), unless it falls back to the dense path. The solves K^-1 Phi of all the
 /// included conditions are still made first, as one block: measured, single solves on demand
 /// for the columns Lemke reads cost more than the block (they are kept for the later
 /// increments anyway).

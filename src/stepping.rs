@@ -611,7 +611,8 @@ impl Analysis {
             }
             if !record.certified {
                 if !(record.equilibrium <= settings.equilibrium_tolerance) {
-                    // The LCP's certificate holds relative to |M| |z|, but du = K^-1 (q + Phi dl)
+                    // The LCP's certificate holds relative to |M| |z| (or to the terms of M z
+                    // on the bordered basis), but du = K^-1 (q + Phi dl)
                     // does not balance q: multipliers far beyond the load's scale lost the
                     // accuracy (measured just past the Hill cylinder's limit load, where the LCP
                     // is on the verge of having no solution: equilibrium 2.2), or a load too

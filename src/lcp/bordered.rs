@@ -79,8 +79,10 @@ pub fn u_symmetric(cs: &Conditions, block_of: &[usize], c: usize) -> bool {
 /// one point's element, which K already couples, so eliminating the conditions first adds no
 /// fill to K's part: what is left is K - Phi_Z U_ZZ^-1 Phi_Z^T on K's pattern (a contact
 /// condition between two bodies adds the coupling of its pair of nodes). No ordering is
-/// computed per factorization. The Cholesky succeeds exactly when A_Z is positive definite, in
-/// any order, and is backward stable in any order.
+/// computed per factorization. In exact arithmetic the Cholesky succeeds exactly when A_Z is
+/// positive definite, in any order, and it is backward stable in any order; near a collapse
+/// (A_Z close to singular) whether it succeeds in rounding can depend on the order, and a
+/// failure sends Lemke back to the dense path.
 pub struct Bordered {
     n: usize,
     a: SparseColMat<usize, f64>,
@@ -515,8 +517,8 @@ impl<'a> Updated<'a> {
         (xz, y)
     }
 
-    /// The tests' `Updated::solve` for the columns of `r` (|Z| x k): the columns [y; x] (y on
-    /// the free dofs, then x over the current Z).
+    /// x with M_ZZ x = r and y = -K^-1 Phi_Z x for each column of `r` (|Z| x k, over the
+    /// current Z): the columns [y; x] (y on the free dofs, then x over the current Z).
     pub fn solve_cols(&self, r: &Mat<f64>) -> Mat<f64> {
         self.correct(self.reference_solve(r), |c, col| r[(self.at[c], col)])
     }
@@ -564,7 +566,7 @@ impl<'a> Updated<'a> {
         self.correct(both, |c, col| if col == 0 { r(c) } else { values[c] })
     }
 
-    /// The tests' `Updated::solve` for the fixed right-hand side (over the current Z) of
+    /// [`Updated::solve_cols`] for the fixed right-hand side (over the current Z) of
     /// [`Updated::set_fixed`].
     ///
     /// # Panics
@@ -738,6 +740,17 @@ mod tests {
         let (x, _) = up.solve(&r);
         let f = up.solve_fixed();
         assert!(close(&x, &[f[(3, 0)], f[(4, 0)]]), "{x:?} {f:?}");
+        // Both at once: the columns of the two separate solves.
+        let both = up.solve_with_fixed(&r);
+        let one = up.solve_cols(&Mat::from_fn(2, 1, |i, _| r[i]));
+        assert!(
+            close(both.col_as_slice(0), one.col_as_slice(0)),
+            "{both:?} {one:?}"
+        );
+        assert!(
+            close(both.col_as_slice(1), f.col_as_slice(0)),
+            "{both:?} {f:?}"
+        );
         up.add(3);
         let (x, _) = up.solve(&[1.5, 2.5, 3.5]);
         up.refactor().unwrap();

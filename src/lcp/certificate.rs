@@ -48,9 +48,11 @@ pub struct Certificate {
     /// (for Lemke, that of its final basis, refined when solved), whose distance from the
     /// recomputed one measures the rounding accumulated in the pivots.
     pub residual: f64,
-    /// The w scale max(|q|_inf, |M|_inf |z|_inf) (see the module documentation).
+    /// The w scale max(|q|_inf, |M|_inf |z|_inf), or for M applied as a product the terms of
+    /// that product ([`Certificate::of_product`]; see the module documentation).
     pub w_scale: f64,
-    /// The z scale max(|z|_inf, |q|_inf / |M|_inf) (see the module documentation).
+    /// The z scale max(|z|_inf, |q|_inf / |M|_inf), or |z|_inf for M applied as a product
+    /// (see the module documentation).
     pub z_scale: f64,
     /// max_i |min(z_i / z_scale, w_i / w_scale)|: the scale-free complementarity (natural residual).
     pub rel_complementarity: f64,
@@ -135,10 +137,15 @@ impl Certificate {
     /// The certificate of z from w = q + M z evaluated without forming M's columns, for
     /// an M = U - Phi^T K^-1 Phi applied as a product ([`super::lemke_bordered`]): `w_exact` is
     /// that w, and `terms` bounds the terms it summed, max(|q|_inf, max_i (|U_i| |z| +
-    /// |Phi_i|^T |K^-1 Phi z|)), which is its `w_scale` (the rounding scale of that
-    /// evaluation, where the dense one's is |M|_inf |z|_inf). `z_scale` is |z|_inf: no smaller
-    /// than the dense one's when z != 0, so the relative z values are no more lenient; with
-    /// z = 0 they are 0 in both.
+    /// |Phi_i|^T |K^-1 Phi z|)), which is its `w_scale`: the rounding scale of that
+    /// evaluation, where the dense one's is |M|_inf |z|_inf. The two are not ordered: this one
+    /// is smaller when z is sparse, and larger when the terms of a row cancel (a gap between
+    /// two nodes in a near-rigid motion; U close to Phi^T K^-1 Phi near collapse), where the
+    /// dense columns carry the same cancellation. `z_scale` is |z|_inf, no larger than the
+    /// dense max(|z|_inf, |q|_inf / |M|_inf), so the relative z values are no more lenient
+    /// (with z = 0 they are 0 in both); a z made of rounding noise beside a q of much larger
+    /// entries fails here where the dense certificate may pass it, and the bordered path then
+    /// falls back to the dense one.
     pub fn of_product(z: &[f64], w_exact: &[f64], w: &[f64], terms: f64) -> Self {
         Self::of_w(z, w_exact, w, terms, vec_inf_norm(z))
     }
@@ -146,7 +153,7 @@ impl Certificate {
     /// The certificate from the recomputed w and the two scales (0 replaced by 1).
     fn of_w(z: &[f64], w_exact: &[f64], w: &[f64], w_scale: f64, z_scale: f64) -> Self {
         let n = z.len();
-        assert_eq!(w_exact.len(), n, "w has the wrong length");
+        assert_eq!(w_exact.len(), n, "the recomputed w has the wrong length");
         assert_eq!(w.len(), n, "w has the wrong length");
         let (w_scale, z_scale) = (nonzero_or_one(w_scale), nonzero_or_one(z_scale));
 

@@ -574,7 +574,11 @@ pub fn solve_lemke_bordered(
     }
     // d = B 1: 1 on the basic w's rows, minus the sum of the basic z's columns.
     let in_g: Vec<f64> = guess.iter().map(|&a| f64::from(u8::from(a))).collect();
-    st.d = st.product(&in_g).0;
+    st.d = if g.is_empty() {
+        vec![0.0; m]
+    } else {
+        st.product(&in_g).0
+    };
     for (di, &a) in st.d.iter_mut().zip(&in_g) {
         *di = 1.0 - a - *di;
     }
@@ -681,28 +685,23 @@ mod tests {
                     });
                 assert_eq!(dense.status, LcpStatus::Solved);
                 assert_eq!(sparse.pivots, dense.pivots, "q {q:?} guess {guess:?}");
-                let close = sparse
-                    .z
-                    .iter()
-                    .zip(&dense.z)
-                    .all(|(a, b)| (a - b).abs() < 1e-12);
+                let close =
+                    |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+                let at = format!("q {q:?} guess {guess:?}");
                 assert!(
-                    close,
-                    "q {q:?} guess {guess:?}: {:?} {:?}",
-                    sparse.z, dense.z
+                    close(&sparse.z, &dense.z),
+                    "{at}: {:?} {:?}",
+                    sparse.z,
+                    dense.z
                 );
                 assert!(sparse.certificate.holds(1e-12), "{:?}", sparse.certificate);
                 // Its w = q + M z, from one solve with K instead of M's columns, is the dense
                 // path's (terms of order 10, so rounding of order 1e-15).
-                let w_close = sparse
-                    .w
-                    .iter()
-                    .zip(&dense.w)
-                    .all(|(a, b)| (a - b).abs() < 1e-12);
                 assert!(
-                    w_close,
-                    "q {q:?} guess {guess:?}: {:?} {:?}",
-                    sparse.w, dense.w
+                    close(&sparse.w, &dense.w),
+                    "{at}: {:?} {:?}",
+                    sparse.w,
+                    dense.w
                 );
             }
         }
