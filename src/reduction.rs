@@ -234,6 +234,12 @@ pub fn solve_increment(
             .collect();
         Some((old_rows?, basis))
     });
+    let structure = Structure {
+        stiff,
+        cs,
+        incl,
+        block_of: &block_of,
+    };
     let dense;
     let first = match &carried {
         _ if strategy.predictor_iterations > 0 && k > 0 => {
@@ -246,9 +252,9 @@ pub fn solve_increment(
         }
         _ if strategy.bordered_from.is_some_and(|from| k >= from)
             && settings.covering.is_none()
-            && Structure { stiff, cs, incl }.is_symmetric() =>
+            && structure.is_symmetric() =>
         {
-            match solve_lemke_bordered(&Structure { stiff, cs, incl }, &qz, settings, guess) {
+            match solve_lemke_bordered(&structure, &qz, settings, guess) {
                 Ok(sol) => sol,
                 Err(spent) => {
                     let mut sol = solve_lemke_warm(view, settings, guess);

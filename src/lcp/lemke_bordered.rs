@@ -56,15 +56,17 @@ pub struct Structure<'a> {
     pub cs: &'a Conditions,
     /// The conditions of the LCP's rows.
     pub incl: &'a [usize],
+    /// The condition system's block index ([`Conditions::block_index`]).
+    pub block_of: &'a [usize],
 }
 
 impl Structure<'_> {
     /// True when every row's C is its Phi^T and U is symmetric on the included conditions to
     /// [`super::bordered::U_SYMMETRY`] (U = A D A^T per point is symmetric up to rounding).
     pub fn is_symmetric(&self) -> bool {
-        let block_of = self.cs.block_index();
         self.incl.iter().all(|&c| {
-            self.cs.c[c] == self.cs.phi[c] && super::bordered::u_symmetric(self.cs, &block_of, c)
+            self.cs.c[c] == self.cs.phi[c]
+                && super::bordered::u_symmetric(self.cs, self.block_of, c)
         })
     }
 }
@@ -79,8 +81,8 @@ struct Rows {
 }
 
 impl Rows {
-    fn new(s: &Structure, block_of: &[usize], row_of: &[usize]) -> Self {
-        let cs = s.cs;
+    fn new(s: &Structure, row_of: &[usize]) -> Self {
+        let (cs, block_of) = (s.cs, s.block_of);
         let mut r = Rows {
             phi_ptr: vec![0],
             phi: Vec::new(),
@@ -519,15 +521,14 @@ pub fn solve_lemke_bordered(
     let m = q.len();
     let g: Vec<usize> = (0..m).filter(|&i| guess[i]).collect();
     let z0: Vec<usize> = g.iter().map(|&i| s.incl[i]).collect();
-    let block_of = s.cs.block_index();
-    let Ok(upd) = Updated::new(s.stiff, s.cs, &block_of, &z0) else {
+    let Ok(upd) = Updated::new(s.stiff, s.cs, s.block_of, &z0) else {
         return Err(0);
     };
     let mut row_of = vec![NONE; s.cs.len()];
     for (i, &c) in s.incl.iter().enumerate() {
         row_of[c] = i;
     }
-    let rows = Rows::new(s, &block_of, &row_of);
+    let rows = Rows::new(s, &row_of);
     let mut st = State {
         s,
         m,
@@ -666,10 +667,12 @@ mod tests {
             [2.0, -0.5, -4.0, 0.0],
         ] {
             let (stiff, cs, lcp) = chain_lcp(&q);
+            let block_of = cs.block_index();
             let s = Structure {
                 stiff: &stiff,
                 cs: &cs,
                 incl: &incl,
+                block_of: &block_of,
             };
             assert!(s.is_symmetric());
             let settings = LemkeSettings::default();
@@ -718,10 +721,12 @@ mod tests {
             b.u.iter_mut().for_each(|u| *u = 0.0);
         }
         let incl = [3];
+        let block_of = cs.block_index();
         let s = Structure {
             stiff: &stiff,
             cs: &cs,
             incl: &incl,
+            block_of: &block_of,
         };
         // M = -1 (Phi = e0, K^-1_00 = 1), q = -1: w = -z - 1 >= 0 has no z >= 0.
         let lcp = Lcp {
