@@ -39,9 +39,14 @@ use crate::assembly::{Conditions, Stiffness};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+use faer::sparse::linalg::cholesky::supernodal::{
+    SupernodalLltRef, SupernodeRef, SymbolicSupernodalCholesky,
 };
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 
@@ -83,12 +88,25 @@ pub fn u_symmetric(cs: &Conditions, block_of: &[usize], c: usize) -> bool {
 /// positive definite, in any order, and it is backward stable in any order; near a collapse
 /// (A_Z close to singular) whether it succeeds in rounding can depend on the order, and a
 /// failure sends Lemke back to the dense path.
+///
+/// The factor is supernodal (forced, whatever faer's flop heuristic would pick), so that a
+/// right-hand side with few nonzeros, as a border column is, is solved forward over the
+/// supernodes it reaches only ([`Bordered::solve_sparse`]).
 pub struct Bordered {
     n: usize,
     a: SparseColMat<usize, f64>,
     symbolic: SymbolicCholesky<usize>,
     values: Vec<f64>,
+    /// Position in the elimination order of each row of A_Z.
+    inv: Vec<usize>,
+    /// The supernode of each column of the factor, and each supernode's parent in the
+    /// elimination tree (NONE for a root).
+    supernode_of: Vec<usize>,
+    parent: Vec<usize>,
 }
+
+/// No parent: a root of the elimination tree.
+const NONE: usize = usize::MAX;
 
 impl Bordered {
     /// Forms A_Z on the free dofs of `stiff` and factors it (`block_of`: the condition system's
@@ -194,9 +212,13 @@ impl Bordered {
             a.symbolic(),
             Side::Lower,
             SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, size)),
-            Default::default(),
+            CholeskySymbolicParams {
+                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+                ..Default::default()
+            },
         )
         .map_err(|e| oom(format!("{e:?}")))?;
+        let (supernode_of, parent) = elimination_tree(supernodal(&symbolic));
         let mut values = Vec::new();
         values
             .try_reserve_exact(symbolic.len_val())
@@ -220,7 +242,43 @@ impl Bordered {
             a,
             symbolic,
             values,
+            inv,
+            supernode_of,
+            parent,
         })
+    }
+
+    /// A_Z^-1 b for a b given by its nonzeros (row, value; repeated rows summed), from the
+    /// factor alone. The forward solve L y = P b visits only the supernodes on the paths from
+    /// b's nonzeros to the roots of the elimination tree, the only ones where y can be nonzero
+    /// (measured on the footing's K: 14 to 21 % of the factor for the dofs of one element);
+    /// the backward solve L^T x = y is a full one.
+    pub fn solve_sparse(&self, b: &[(usize, f64)]) -> Mat<f64> {
+        let size = self.a.nrows();
+        let l = SupernodalLltRef::new(supernodal(&self.symbolic), &self.values);
+        let mut x = vec![0.0; size];
+        let mut reached = vec![false; self.parent.len()];
+        let mut path = Vec::new();
+        for &(i, v) in b {
+            let p = self.inv[i];
+            x[p] += v;
+            let mut s = self.supernode_of[p];
+            while s != NONE && !reached[s] {
+                reached[s] = true;
+                path.push(s);
+                s = self.parent[s];
+            }
+        }
+        // A parent's index is larger than its children's: ascending is a topological order.
+        path.sort_unstable();
+        let mut below = Vec::new();
+        for &s in &path {
+            forward(l.supernode(s), &mut x, &mut below);
+        }
+        for s in (0..self.parent.len()).rev() {
+            backward(l.supernode(s), &mut x, &mut below);
+        }
+        Mat::from_fn(size, 1, |i, _| x[self.inv[i]])
     }
 
     /// x with M_ZZ x = r and y = -K^-1 Phi_Z x, after one step of iterative refinement on A_Z. (the tests' check of the solve paths).
@@ -260,6 +318,99 @@ impl Bordered {
         );
         rhs
     }
+}
+
+/// The supernodal part of a symbolic factor made with [`SupernodalThreshold::FORCE_SUPERNODAL`].
+fn supernodal(symbolic: &SymbolicCholesky<usize>) -> &SymbolicSupernodalCholesky<usize> {
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Supernodal(s) => s,
+        SymbolicCholeskyRaw::Simplicial(_) => unreachable!("the factor is forced supernodal"),
+    }
+}
+
+/// The supernode of each column, and each supernode's parent in the elimination tree: the
+/// supernode of the first row of its pattern below the diagonal block (NONE if it has none).
+fn elimination_tree(sn: &SymbolicSupernodalCholesky<usize>) -> (Vec<usize>, Vec<usize>) {
+    let count = sn.n_supernodes();
+    let mut supernode_of = vec![NONE; sn.nrows()];
+    for (s, (&a, &b)) in sn
+        .supernode_begin()
+        .iter()
+        .zip(sn.supernode_end())
+        .enumerate()
+    {
+        supernode_of[a..b].fill(s);
+    }
+    let parent = (0..count)
+        .map(|s| sn.supernode(s).pattern().first().map_or(NONE, |&r| supernode_of[r]))
+        .collect();
+    (supernode_of, parent)
+}
+
+/// The forward step of one supernode: x_d = L_dd^-1 x_d on its diagonal block d, then
+/// x_p -= L_pd x_d on the rows p of its pattern (`below` a scratch buffer).
+fn forward(node: SupernodeRef<'_, usize, f64>, x: &mut [f64], below: &mut Vec<f64>) {
+    let (start, pattern, l) = (node.start(), node.pattern(), node.val());
+    let w = l.ncols();
+    below.clear();
+    below.resize(pattern.len(), 0.0);
+    for c in 0..w {
+        let col = column(l, c);
+        let xc = x[start + c] / col[c];
+        x[start + c] = xc;
+        for (xr, lr) in x[start + c + 1..start + w].iter_mut().zip(&col[c + 1..w]) {
+            *xr -= lr * xc;
+        }
+        for (t, lr) in below.iter_mut().zip(&col[w..]) {
+            *t += lr * xc;
+        }
+    }
+    for (&r, t) in pattern.iter().zip(below.iter()) {
+        x[r] -= t;
+    }
+}
+
+/// The backward step of one supernode: x_d = L_dd^-T (x_d - L_pd^T x_p).
+fn backward(node: SupernodeRef<'_, usize, f64>, x: &mut [f64], below: &mut Vec<f64>) {
+    let (start, pattern, l) = (node.start(), node.pattern(), node.val());
+    let w = l.ncols();
+    below.clear();
+    below.extend(pattern.iter().map(|&r| x[r]));
+    for c in (0..w).rev() {
+        let col = column(l, c);
+        let inner: f64 = x[start + c + 1..start + w]
+            .iter()
+            .zip(&col[c + 1..w])
+            .map(|(a, b)| a * b)
+            .sum();
+        x[start + c] = (x[start + c] - inner - dot(&col[w..], below)) / col[c];
+    }
+}
+
+/// Column c of a supernode's values (stored column-major).
+fn column(l: faer::MatRef<'_, f64>, c: usize) -> &[f64] {
+    l.col(c)
+        .try_as_col_major()
+        .expect("supernode values are column-major")
+        .as_slice()
+}
+
+/// a . b with four partial sums (so that it vectorizes).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f64>() + tail
 }
 
 /// One change of Z against the factored reference Z0.
@@ -415,7 +566,7 @@ impl<'a> Updated<'a> {
             let skip = |i: usize| i + usize::from(i >= k);
             self.schur = Mat::from_fn(p - 1, p - 1, |l, m| self.schur[(skip(l), skip(m))]);
         } else {
-            let g = g.unwrap_or_else(|| self.base.solve_unrefined(self.border(change)));
+            let g = g.unwrap_or_else(|| self.base.solve_sparse(&self.border(change)));
             self.changes.push((change, g));
             self.schur = Mat::from_fn(p + 1, p + 1, |l, m| {
                 if l < p && m < p {
@@ -443,7 +594,7 @@ impl<'a> Updated<'a> {
     /// [`Updated::correct`] with the right-hand side U_cj of the added conditions c is
     /// [y; x] with M_ZZ x = M_Zj and y = K^-1 (Phi_j - Phi_Z x): the entering column of z_j.
     pub fn border_solve(&self, j: usize) -> Mat<f64> {
-        self.base.solve_unrefined(self.border(Change::Added(j)))
+        self.base.solve_sparse(&self.border(Change::Added(j)))
     }
 
     /// U_ij (0 outside one block).
@@ -466,25 +617,25 @@ impl<'a> Updated<'a> {
         self.fixed = Some((values, w));
     }
 
-    /// The border column of a change over the rows of A0.
-    fn border(&self, ch: Change) -> Mat<f64> {
-        let (n, size) = (self.base.n, self.base.a.nrows());
-        let mut v = Mat::zeros(size, 1);
+    /// The border column of a change over the rows of A0, by its nonzeros (a dof repeated in
+    /// Phi_j is summed by [`Bordered::solve_sparse`]).
+    fn border(&self, ch: Change) -> Vec<(usize, f64)> {
+        let n = self.base.n;
         match ch {
             Change::Added(j) => {
-                for &(g, x) in &self.cs.phi[j] {
-                    if let Some(f) = self.stiff.map.free[g] {
-                        v[(f, 0)] += x;
-                    }
-                }
                 let b = &self.cs.blocks[self.block_of[j]];
-                for i in (b.start..b.start + b.len).filter(|&i| self.pos0[i] != usize::MAX) {
-                    v[(n + self.pos0[i], 0)] = self.cs.u_entry(self.block_of, i, j);
-                }
+                self.cs.phi[j]
+                    .iter()
+                    .filter_map(|&(g, x)| self.stiff.map.free[g].map(|f| (f, x)))
+                    .chain(
+                        (b.start..b.start + b.len)
+                            .filter(|&i| self.pos0[i] != usize::MAX)
+                            .map(|i| (n + self.pos0[i], self.cs.u_entry(self.block_of, i, j))),
+                    )
+                    .collect()
             }
-            Change::Removed(i) => v[(n + self.pos0[i], 0)] = 1.0,
+            Change::Removed(i) => vec![(n + self.pos0[i], 1.0)],
         }
-        v
     }
 
     /// v_l^T x for the border column of change l, without forming it.
