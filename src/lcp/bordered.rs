@@ -248,6 +248,23 @@ impl Bordered {
         })
     }
 
+    /// The supernodes on the paths from the given rows of A_Z to the roots of the elimination
+    /// tree, ascending (a parent's index is larger than its children's: a topological order).
+    fn reach(&self, rows: impl Iterator<Item = usize>) -> Vec<usize> {
+        let mut reached = vec![false; self.parent.len()];
+        let mut path = Vec::new();
+        for i in rows {
+            let mut s = self.supernode_of[self.inv[i]];
+            while s != NONE && !reached[s] {
+                reached[s] = true;
+                path.push(s);
+                s = self.parent[s];
+            }
+        }
+        path.sort_unstable();
+        path
+    }
+
     /// A_Z^-1 b for a b given by its nonzeros (row, value; repeated rows summed), from the
     /// factor alone. The forward solve L y = P b visits only the supernodes on the paths from
     /// b's nonzeros to the roots of the elimination tree, the only ones where y can be nonzero
@@ -257,22 +274,11 @@ impl Bordered {
         let size = self.a.nrows();
         let l = SupernodalLltRef::new(supernodal(&self.symbolic), &self.values);
         let mut x = vec![0.0; size];
-        let mut reached = vec![false; self.parent.len()];
-        let mut path = Vec::new();
         for &(i, v) in b {
-            let p = self.inv[i];
-            x[p] += v;
-            let mut s = self.supernode_of[p];
-            while s != NONE && !reached[s] {
-                reached[s] = true;
-                path.push(s);
-                s = self.parent[s];
-            }
+            x[self.inv[i]] += v;
         }
-        // A parent's index is larger than its children's: ascending is a topological order.
-        path.sort_unstable();
         let mut below = Vec::new();
-        for &s in &path {
+        for s in self.reach(b.iter().map(|e| e.0)) {
             forward(l.supernode(s), &mut x, &mut below);
         }
         for s in (0..self.parent.len()).rev() {
@@ -342,7 +348,12 @@ fn elimination_tree(sn: &SymbolicSupernodalCholesky<usize>) -> (Vec<usize>, Vec<
         supernode_of[a..b].fill(s);
     }
     let parent = (0..count)
-        .map(|s| sn.supernode(s).pattern().first().map_or(NONE, |&r| supernode_of[r]))
+        .map(|s| {
+            sn.supernode(s)
+                .pattern()
+                .first()
+                .map_or(NONE, |&r| supernode_of[r])
+        })
         .collect();
     (supernode_of, parent)
 }
@@ -908,6 +919,93 @@ mod tests {
         assert_eq!(up.changes(), 0);
         let f = up.solve_fixed();
         assert!(close(&x, &[f[(3, 0)], f[(4, 0)], f[(5, 0)]]), "{x:?} {f:?}");
+    }
+
+    /// A 12 x 12 lattice of unit springs between neighbours (one dof per node, each also
+    /// grounded by a spring of 0.1), with a block of two conditions on each of a few 2 x 2
+    /// cells: the sparse solve of every border column, added or removed, is the full solve's,
+    /// on a factor with supernodes of several columns and forward passes that skip some.
+    #[test]
+    fn sparse_solves_are_the_full_solves() {
+        let side = 12;
+        let node = |i: usize, j: usize| i * side + j;
+        let mut points = Vec::new();
+        for i in 0..side {
+            for j in 0..side {
+                points.push(Point::spring(vec![node(i, j)], &[1.0], 0.1));
+                if i + 1 < side {
+                    points.push(Point::spring(
+                        vec![node(i, j), node(i + 1, j)],
+                        &[-1.0, 1.0],
+                        1.0,
+                    ));
+                }
+                if j + 1 < side {
+                    points.push(Point::spring(
+                        vec![node(i, j), node(i, j + 1)],
+                        &[-1.0, 1.0],
+                        1.0,
+                    ));
+                }
+            }
+        }
+        let stiff = Stiffness::assemble(&points, DofMap::new(side * side, &[])).unwrap();
+        let mut cs = Conditions::default();
+        for (owner, &(i, j)) in [(0, 0), (5, 7), (10, 2), (3, 10), (7, 4)]
+            .iter()
+            .enumerate()
+        {
+            let dofs = [
+                node(i, j),
+                node(i + 1, j),
+                node(i, j + 1),
+                node(i + 1, j + 1),
+            ];
+            let g = [[1.0, -0.5], [0.5, 1.0], [-1.0, 0.25], [0.25, 0.75]];
+            cs.push_block(
+                owner,
+                &dofs,
+                |a, k| g[k][a],
+                |k, a| g[k][a],
+                vec![20.0, 1.0, 1.0, 20.0],
+                &[0.0; 2],
+                &[0.0; 2],
+            );
+        }
+        let block_of = cs.block_index();
+        let z0 = [0, 3, 4, 6, 7, 9];
+        let up = Updated::new(&stiff, &cs, &block_of, &z0).unwrap();
+        let b = &up.base;
+        let sn = supernodal(&b.symbolic);
+        let widest = (0..sn.n_supernodes())
+            .map(|s| sn.supernode_end()[s] - sn.supernode_begin()[s])
+            .max();
+        assert!(widest > Some(1), "{widest:?}");
+        let size = b.a.nrows();
+        let changes = (0..cs.len())
+            .filter(|c| !z0.contains(c))
+            .map(Change::Added)
+            .chain(z0.iter().map(|&c| Change::Removed(c)));
+        let mut skipped = false;
+        for ch in changes {
+            let v = up.border(ch);
+            skipped |= b.reach(v.iter().map(|e| e.0)).len() < sn.n_supernodes();
+            let mut dense = Mat::zeros(size, 1);
+            for &(i, x) in &v {
+                dense[(i, 0)] += x;
+            }
+            let full = b.solve_unrefined(dense);
+            let sparse = b.solve_sparse(&v);
+            let scale = full
+                .col_as_slice(0)
+                .iter()
+                .fold(0.0f64, |a, x| a.max(x.abs()));
+            let err = (0..size).fold(0.0f64, |a, i| a.max((full[(i, 0)] - sparse[(i, 0)]).abs()));
+            // Two triangular solves of a well-conditioned system of 150 rows, summed in
+            // another order: rounding of a few units in 1e-16 per term.
+            assert!(err <= 1e-13 * scale, "{ch:?}: {err:e} of {scale:e}");
+        }
+        assert!(skipped, "no forward pass skipped a supernode");
     }
 
     /// U = [[3, 0.5], [0.5, 2]]: M = [[2, -0.5], [-0.5, 0]] is indefinite; C != Phi^T is not
