@@ -18,6 +18,7 @@ use crate::lcp::{
     LcpSolution, LcpStatus, LcpView, LemkeSettings, RayReport,
 };
 use faer::Mat;
+use std::cell::RefCell;
 
 /// The outcome of one reduced solve on a subset of the conditions.
 #[derive(Debug, Clone)]
@@ -77,21 +78,41 @@ impl ColumnCache {
         self.x.clear();
     }
 
-    /// out += sum_c w_c K^-1 Phi_c over the pairs (c, w_c), solving the missing columns first.
+    /// out += sum_c w_c K^-1 Phi_c over the pairs (c, w_c): from the kept columns when every one
+    /// is kept for its current Phi, else by one refined solve K^-1 (sum_c w_c Phi_c) (no column
+    /// is solved for this alone: after an LCP on the bordered basis, which forms none, that
+    /// is one solve instead of one per condition).
     pub fn add_combination(
-        &mut self,
+        &self,
         stiff: &Stiffness,
         cs: &Conditions,
         weights: &[(usize, f64)],
         out: &mut [f64],
     ) {
-        let incl: Vec<usize> = weights.iter().map(|&(c, _)| c).collect();
-        self.prepare(stiff, cs, &incl);
+        if weights.iter().all(|&(c, _)| self.has(cs, c)) {
+            for &(c, w) in weights {
+                for (o, x) in out.iter_mut().zip(&self.x[c]) {
+                    *o += w * x;
+                }
+            }
+            return;
+        }
+        let mut f = vec![0.0; stiff.map.nfree];
         for &(c, w) in weights {
-            for (o, x) in out.iter_mut().zip(&self.x[c]) {
-                *o += w * x;
+            for &(g, v) in &cs.phi[c] {
+                if let Some(i) = stiff.map.free[g] {
+                    f[i] += w * v;
+                }
             }
         }
+        for (o, x) in out.iter_mut().zip(stiff.solve(&f)) {
+            *o += x;
+        }
+    }
+
+    /// True when K^-1 Phi_c is kept for condition c's current Phi column.
+    fn has(&self, cs: &Conditions, c: usize) -> bool {
+        self.x.get(c).is_some_and(|x| !x.is_empty()) && self.phi[c] == cs.phi[c]
     }
 
     /// Makes K^-1 Phi_c available for every c in `incl`: the missing or changed ones are solved
@@ -102,11 +123,7 @@ impl ColumnCache {
             self.x.resize(nc, Vec::new());
             self.phi.resize(nc, Vec::new());
         }
-        let missing: Vec<usize> = incl
-            .iter()
-            .copied()
-            .filter(|&c| self.x[c].is_empty() || self.phi[c] != cs.phi[c])
-            .collect();
+        let missing: Vec<usize> = incl.iter().copied().filter(|&c| !self.has(cs, c)).collect();
         if missing.is_empty() {
             return;
         }
@@ -172,7 +189,24 @@ pub fn solve_increment(
     let k = incl.len();
     let u0 = stiff.solve(q);
     let shift: Vec<f64> = incl.iter().map(|&c| cs.shift[c]).collect();
-    cache.prepare(stiff, cs, incl);
+    let block_of = cs.block_index();
+    let structure = Structure {
+        stiff,
+        cs,
+        incl,
+        block_of: &block_of,
+    };
+    let bordered = !(strategy.predictor_iterations > 0 && k > 0)
+        && strategy.bordered_from.is_some_and(|from| k >= from)
+        && settings.covering.is_none()
+        && structure.is_symmetric();
+    // The bordered basis reads no column of M: the block of solves K^-1 Phi is made only if
+    // it falls back to the dense path or the whole LCP is asked for (a shifted condition's
+    // column for q is solved alone).
+    if !bordered || keep_problem {
+        cache.prepare(stiff, cs, incl);
+    }
+    let cache = RefCell::new(cache);
     // C's rows on the free dofs.
     let c_free: Vec<Vec<(usize, f64)>> = incl
         .iter()
@@ -187,16 +221,16 @@ pub fn solve_increment(
     for (i, &c) in incl.iter().enumerate() {
         position[c] = i;
     }
-    let block_of = cs.block_index();
     let r: Vec<f64> = incl
         .iter()
         .map(|&c| cs.d[c] - dot_free(&cs.c[c], map, &u0))
         .collect();
     // Column j of M: -C K^-1 Phi_j, plus U_ij for the included conditions i of j's block.
-    let x = &cache.x;
     let m = LazyColumns::new(k, |j| {
         let cj = incl[j];
-        let xj = &x[cj];
+        let mut cache = cache.borrow_mut();
+        cache.prepare(stiff, cs, &[cj]);
+        let xj = &cache.x[cj];
         let mut col: Vec<f64> = c_free
             .iter()
             .map(|row| -row.iter().map(|&(f, v)| v * xj[f]).sum::<f64>())
@@ -234,12 +268,6 @@ pub fn solve_increment(
             .collect();
         Some((old_rows?, basis))
     });
-    let structure = Structure {
-        stiff,
-        cs,
-        incl,
-        block_of: &block_of,
-    };
     let dense;
     let first = match &carried {
         _ if strategy.predictor_iterations > 0 && k > 0 => {
@@ -250,13 +278,11 @@ pub fn solve_increment(
             };
             crate::lcp::pdas::solve_pdas_lemke(&dense, settings, Some(guess), iterations).0
         }
-        _ if strategy.bordered_from.is_some_and(|from| k >= from)
-            && settings.covering.is_none()
-            && structure.is_symmetric() =>
-        {
+        _ if bordered => {
             match solve_lemke_bordered(&structure, &qz, settings, guess) {
                 Ok(sol) => sol,
                 Err(spent) => {
+                    cache.borrow_mut().prepare(stiff, cs, incl);
                     let mut sol = solve_lemke_warm(view, settings, guess);
                     sol.pivots += spent;
                     sol
@@ -279,13 +305,13 @@ pub fn solve_increment(
         vec![0.0; k]
     };
     let mut du = u0;
-    for (&l, &c) in dl.iter().zip(incl) {
-        if l != 0.0 {
-            for (d, x) in du.iter_mut().zip(&cache.x[c]) {
-                *d += x * l;
-            }
-        }
-    }
+    let weights: Vec<(usize, f64)> = incl
+        .iter()
+        .zip(&dl)
+        .filter(|(_, &l)| l != 0.0)
+        .map(|(&c, &l)| (c, l))
+        .collect();
+    cache.borrow().add_combination(stiff, cs, &weights, &mut du);
     let equilibrium = equilibrium_residual(stiff, q, cs, incl, &dl, &du, force_scale);
     ReducedSolution {
         dl,

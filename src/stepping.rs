@@ -270,7 +270,7 @@ impl Predictor {
     fn margins(
         &self,
         stiff: &Stiffness,
-        columns: &mut ColumnCache,
+        columns: &ColumnCache,
         step: f64,
         q: &[f64],
         cs: &Conditions,
@@ -464,7 +464,7 @@ impl Analysis {
         if settings.screening && nc > 0 {
             let margin = self.predictor.margins(
                 &self.stiffness,
-                &mut self.columns,
+                &self.columns,
                 to - self.factor,
                 &q,
                 &cs,
