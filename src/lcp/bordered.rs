@@ -77,6 +77,18 @@ pub fn u_symmetric(cs: &Conditions, block_of: &[usize], c: usize) -> bool {
     })
 }
 
+/// Err(NotSymmetric(c)) for the first condition c of `z` whose row of C is not its column of
+/// Phi or whose row of U is not its column ([`u_symmetric`]).
+fn check_symmetric(cs: &Conditions, block_of: &[usize], z: &[usize]) -> Result<(), BorderedError> {
+    match z
+        .iter()
+        .find(|&&c| cs.c[c] != cs.phi[c] || !u_symmetric(cs, block_of, c))
+    {
+        Some(&c) => Err(BorderedError::NotSymmetric(c)),
+        None => Ok(()),
+    }
+}
+
 /// A_Z for the conditions `z` (indices into the condition system), with its sparse Cholesky.
 ///
 /// The elimination order puts the conditions first and K's dofs after them in K's own
@@ -117,6 +129,17 @@ impl Bordered {
         block_of: &[usize],
         z: &[usize],
     ) -> Result<Self, BorderedError> {
+        check_symmetric(cs, block_of, z)?;
+        Self::factor(stiff, cs, block_of, z)
+    }
+
+    /// [`Bordered::new`] for conditions already known to be symmetric ([`check_symmetric`]).
+    fn factor(
+        stiff: &Stiffness,
+        cs: &Conditions,
+        block_of: &[usize],
+        z: &[usize],
+    ) -> Result<Self, BorderedError> {
         let map = &stiff.map;
         let n = map.nfree;
         let size = n + z.len();
@@ -130,9 +153,6 @@ impl Bordered {
         let mut phi: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
         let mut u: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
         for &c in z {
-            if cs.c[c] != cs.phi[c] || !u_symmetric(cs, block_of, c) {
-                return Err(BorderedError::NotSymmetric(c));
-            }
             let mut col: Vec<(usize, f64)> = cs.phi[c]
                 .iter()
                 .filter_map(|&(g, x)| map.free[g].map(|f| (f, x)))
@@ -269,7 +289,10 @@ impl Bordered {
     /// factor alone. The forward solve L y = P b visits only the supernodes on the paths from
     /// b's nonzeros to the roots of the elimination tree, the only ones where y can be nonzero
     /// (measured on the footing's K: 14 to 21 % of the factor for the dofs of one element);
-    /// the backward solve L^T x = y is a full one.
+    /// the backward solve L^T x = y is a full one. (Lemke reads a solution only on the LCP rows'
+    /// dofs and on the conditions, but a backward pass restricted to the supernodes these
+    /// depend on was measured, on footing level 6's LCPs from 2,000 rows, to keep 71 to 92 % of
+    /// the factor, and no faster within the machine's noise: not kept.)
     pub fn solve_sparse(&self, b: &[(usize, f64)]) -> Mat<f64> {
         let size = self.a.nrows();
         let l = SupernodalLltRef::new(supernodal(&self.symbolic), &self.values);
@@ -479,12 +502,23 @@ impl<'a> Updated<'a> {
         z0: &[usize],
     ) -> Result<Self, BorderedError> {
         let base = Bordered::new(stiff, cs, block_of, z0)?;
+        Ok(Self::on(stiff, cs, block_of, z0, base))
+    }
+
+    /// The reference Z0 = `z0` with its factor `base`.
+    fn on(
+        stiff: &'a Stiffness,
+        cs: &'a Conditions,
+        block_of: &'a [usize],
+        z0: &[usize],
+        base: Bordered,
+    ) -> Self {
         let mut pos0 = vec![usize::MAX; cs.len()];
         for (a, &c) in z0.iter().enumerate() {
             pos0[c] = a;
         }
         let at = pos0.clone();
-        Ok(Updated {
+        Updated {
             stiff,
             cs,
             block_of,
@@ -496,13 +530,21 @@ impl<'a> Updated<'a> {
             current: z0.to_vec(),
             at,
             fixed: None,
-        })
+        }
     }
 
-    /// Factors the current Z as the new reference (no changes left).
+    /// Factors the current Z as the new reference (no changes left). Only the added conditions
+    /// are checked for symmetry: those of Z0 were when it was factored.
     pub fn refactor(&mut self) -> Result<(), BorderedError> {
+        let added: Vec<usize> = self
+            .changes
+            .iter()
+            .filter_map(|(ch, _)| ch.added())
+            .collect();
+        check_symmetric(self.cs, self.block_of, &added)?;
+        let base = Bordered::factor(self.stiff, self.cs, self.block_of, &self.current)?;
         let fixed = self.fixed.take().map(|(v, _)| v);
-        *self = Updated::new(self.stiff, self.cs, self.block_of, &self.current)?;
+        *self = Updated::on(self.stiff, self.cs, self.block_of, &self.current, base);
         if let Some(v) = fixed {
             self.set_fixed(v);
         }
@@ -824,6 +866,61 @@ pub(crate) fn chain() -> (Stiffness, Conditions) {
     (stiff, cs)
 }
 
+/// A 12 x 12 lattice of unit springs between neighbours (one dof per node, each also grounded
+/// by a spring of 0.1), with a block of two conditions (Phi = C^T, U = [[20, 1], [1, 20]]) on
+/// each of five 2 x 2 cells, which touch 20 of the 144 dofs.
+#[cfg(test)]
+pub(crate) fn lattice() -> (Stiffness, Conditions) {
+    use crate::assembly::DofMap;
+    use crate::point::Point;
+    let side = 12;
+    let node = |i: usize, j: usize| i * side + j;
+    let mut points = Vec::new();
+    for i in 0..side {
+        for j in 0..side {
+            points.push(Point::spring(vec![node(i, j)], &[1.0], 0.1));
+            if i + 1 < side {
+                points.push(Point::spring(
+                    vec![node(i, j), node(i + 1, j)],
+                    &[-1.0, 1.0],
+                    1.0,
+                ));
+            }
+            if j + 1 < side {
+                points.push(Point::spring(
+                    vec![node(i, j), node(i, j + 1)],
+                    &[-1.0, 1.0],
+                    1.0,
+                ));
+            }
+        }
+    }
+    let stiff = Stiffness::assemble(&points, DofMap::new(side * side, &[])).unwrap();
+    let mut cs = Conditions::default();
+    for (owner, &(i, j)) in [(0, 0), (5, 7), (10, 2), (3, 10), (7, 4)]
+        .iter()
+        .enumerate()
+    {
+        let dofs = [
+            node(i, j),
+            node(i + 1, j),
+            node(i, j + 1),
+            node(i + 1, j + 1),
+        ];
+        let g = [[1.0, -0.5], [0.5, 1.0], [-1.0, 0.25], [0.25, 0.75]];
+        cs.push_block(
+            owner,
+            &dofs,
+            |a, k| g[k][a],
+            |k, a| g[k][a],
+            vec![20.0, 1.0, 1.0, 20.0],
+            &[0.0; 2],
+            &[0.0; 2],
+        );
+    }
+    (stiff, cs)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -921,57 +1018,11 @@ mod tests {
         assert!(close(&x, &[f[(3, 0)], f[(4, 0)], f[(5, 0)]]), "{x:?} {f:?}");
     }
 
-    /// A 12 x 12 lattice of unit springs between neighbours (one dof per node, each also
-    /// grounded by a spring of 0.1), with a block of two conditions on each of a few 2 x 2
-    /// cells: the sparse solve of every border column, added or removed, is the full solve's,
-    /// on a factor with supernodes of several columns and forward passes that skip some.
+    /// On [`lattice`]: the sparse solve of every border column, added or removed, is the full
+    /// solve's, on a factor with supernodes of several columns and forward passes that skip some.
     #[test]
     fn sparse_solves_are_the_full_solves() {
-        let side = 12;
-        let node = |i: usize, j: usize| i * side + j;
-        let mut points = Vec::new();
-        for i in 0..side {
-            for j in 0..side {
-                points.push(Point::spring(vec![node(i, j)], &[1.0], 0.1));
-                if i + 1 < side {
-                    points.push(Point::spring(
-                        vec![node(i, j), node(i + 1, j)],
-                        &[-1.0, 1.0],
-                        1.0,
-                    ));
-                }
-                if j + 1 < side {
-                    points.push(Point::spring(
-                        vec![node(i, j), node(i, j + 1)],
-                        &[-1.0, 1.0],
-                        1.0,
-                    ));
-                }
-            }
-        }
-        let stiff = Stiffness::assemble(&points, DofMap::new(side * side, &[])).unwrap();
-        let mut cs = Conditions::default();
-        for (owner, &(i, j)) in [(0, 0), (5, 7), (10, 2), (3, 10), (7, 4)]
-            .iter()
-            .enumerate()
-        {
-            let dofs = [
-                node(i, j),
-                node(i + 1, j),
-                node(i, j + 1),
-                node(i + 1, j + 1),
-            ];
-            let g = [[1.0, -0.5], [0.5, 1.0], [-1.0, 0.25], [0.25, 0.75]];
-            cs.push_block(
-                owner,
-                &dofs,
-                |a, k| g[k][a],
-                |k, a| g[k][a],
-                vec![20.0, 1.0, 1.0, 20.0],
-                &[0.0; 2],
-                &[0.0; 2],
-            );
-        }
+        let (stiff, cs) = lattice();
         let block_of = cs.block_index();
         let z0 = [0, 3, 4, 6, 7, 9];
         let up = Updated::new(&stiff, &cs, &block_of, &z0).unwrap();
@@ -982,6 +1033,13 @@ mod tests {
             .max();
         assert!(widest > Some(1), "{widest:?}");
         let size = b.a.nrows();
+        let full_solve = |b: &Bordered, v: &[(usize, f64)]| {
+            let mut dense = Mat::zeros(size, 1);
+            for &(i, x) in v {
+                dense[(i, 0)] += x;
+            }
+            b.solve_unrefined(dense)
+        };
         let changes = (0..cs.len())
             .filter(|c| !z0.contains(c))
             .map(Change::Added)
@@ -990,11 +1048,7 @@ mod tests {
         for ch in changes {
             let v = up.border(ch);
             skipped |= b.reach(v.iter().map(|e| e.0)).len() < sn.n_supernodes();
-            let mut dense = Mat::zeros(size, 1);
-            for &(i, x) in &v {
-                dense[(i, 0)] += x;
-            }
-            let full = b.solve_unrefined(dense);
+            let full = full_solve(b, &v);
             let sparse = b.solve_sparse(&v);
             let scale = full
                 .col_as_slice(0)

@@ -634,13 +634,13 @@ mod tests {
     use crate::lcp::lemke::solve_lemke_warm;
     use crate::lcp::Lcp;
 
-    /// M = U - Phi^T K^-1 Phi of [`super::super::bordered::chain`] in full, column by column.
-    fn chain_lcp(q: &[f64]) -> (Stiffness, Conditions, Lcp) {
-        let (stiff, cs) = super::super::bordered::chain();
+    /// M = U - Phi^T K^-1 Phi of a condition system (no constrained dofs) in full, column by
+    /// column.
+    fn dense_lcp(stiff: &Stiffness, cs: &Conditions, q: &[f64]) -> Lcp {
         let block_of = cs.block_index();
         let x: Vec<Vec<f64>> = (0..cs.len())
             .map(|j| {
-                let mut f = vec![0.0; 3];
+                let mut f = vec![0.0; stiff.map.nfree];
                 for &(g, v) in &cs.phi[j] {
                     f[g] += v;
                 }
@@ -651,7 +651,52 @@ mod tests {
             let phi_kx: f64 = cs.phi[i].iter().map(|&(g, v)| v * x[j][g]).sum();
             cs.u_entry(&block_of, i, j) - phi_kx
         });
-        (stiff, cs, Lcp { m, q: q.to_vec() })
+        Lcp { m, q: q.to_vec() }
+    }
+
+    /// [`dense_lcp`] of [`super::super::bordered::chain`].
+    fn chain_lcp(q: &[f64]) -> (Stiffness, Conditions, Lcp) {
+        let (stiff, cs) = super::super::bordered::chain();
+        let lcp = dense_lcp(&stiff, &cs, q);
+        (stiff, cs, lcp)
+    }
+
+    /// On [`super::super::bordered::lattice`], whose factor has wide supernodes and border
+    /// solves whose forward passes skip some: the same pivots and z as the dense path, from
+    /// the cold start and from a guess.
+    #[test]
+    fn matches_the_dense_path_on_a_lattice() {
+        let (stiff, cs) = super::super::bordered::lattice();
+        let q = [-1.0, 0.5, -2.0, -0.3, 0.2, -1.5, -0.7, -0.1, 1.0, -2.5];
+        let lcp = dense_lcp(&stiff, &cs, &q);
+        let incl: Vec<usize> = (0..cs.len()).collect();
+        let block_of = cs.block_index();
+        let s = Structure {
+            stiff: &stiff,
+            cs: &cs,
+            incl: &incl,
+            block_of: &block_of,
+        };
+        let settings = LemkeSettings::default();
+        let mut guess = [false; 10];
+        for g in [None, Some([0, 2, 5])] {
+            for i in g.into_iter().flatten() {
+                guess[i] = true;
+            }
+            let dense = solve_lemke_warm(&lcp, &settings, &guess);
+            let sparse = solve_lemke_bordered(&s, &q, &settings, &guess)
+                .unwrap_or_else(|p| panic!("guess {guess:?}: no solution after {p} pivots"));
+            assert_eq!(dense.status, LcpStatus::Solved);
+            assert_eq!(sparse.pivots, dense.pivots, "guess {guess:?}");
+            assert!(dense.pivots > 3, "{}", dense.pivots);
+            // Entries of order 0.1, rounding of order 1e-16.
+            let err = sparse
+                .z
+                .iter()
+                .zip(&dense.z)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            assert!(err < 1e-12, "guess {guess:?}: {:?} {:?}", sparse.z, dense.z);
+        }
     }
 
     /// Lemke on the bordered factor walks the dense path's pivots to the same solution: from
