@@ -158,10 +158,13 @@ impl ColumnCache {
 /// Lemke reads only the columns of the variables that enter its basis (and of the guessed set),
 /// so with `strategy.lazy_columns` the others are never formed; on the bordered basis of
 /// `strategy.bordered_from` it reads none (only q's shift forms the columns of shifted total
-/// conditions), unless it falls back to the dense path. The solves K^-1 Phi of all the
-/// included conditions are still made first, as one block: measured, single solves on demand
-/// for the columns Lemke reads cost more than the block (they are kept for the later
-/// increments anyway).
+/// conditions), unless it falls back to the dense path. On the dense path the solves K^-1 Phi
+/// of all the included conditions are made first, as one block: measured, single solves on
+/// demand for the columns Lemke reads cost more than the block (they are kept for the later
+/// increments anyway). On the bordered basis they are not made (a column formed anyway is
+/// solved alone, and the block is made on a fallback to the dense path), and du takes one
+/// refined solve ([`ColumnCache::add_combination`]): measured on footing level 7 (11,846
+/// dofs), fast went from 110 s to 86 s.
 ///
 /// `previous`: the conditions and the solution of an earlier pass of the same increment (the same
 /// q and conditions). If that pass solved and its conditions are among `incl`, Lemke continues
@@ -278,17 +281,15 @@ pub fn solve_increment(
             };
             crate::lcp::pdas::solve_pdas_lemke(&dense, settings, Some(guess), iterations).0
         }
-        _ if bordered => {
-            match solve_lemke_bordered(&structure, &qz, settings, guess) {
-                Ok(sol) => sol,
-                Err(spent) => {
-                    cache.borrow_mut().prepare(stiff, cs, incl);
-                    let mut sol = solve_lemke_warm(view, settings, guess);
-                    sol.pivots += spent;
-                    sol
-                }
+        _ if bordered => match solve_lemke_bordered(&structure, &qz, settings, guess) {
+            Ok(sol) => sol,
+            Err(spent) => {
+                cache.borrow_mut().prepare(stiff, cs, incl);
+                let mut sol = solve_lemke_warm(view, settings, guess);
+                sol.pivots += spent;
+                sol
             }
-        }
+        },
         Some((old_rows, basis)) => solve_lemke_continued(view, settings, basis, old_rows, guess),
         None => solve_lemke_warm(view, settings, guess),
     };

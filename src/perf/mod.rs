@@ -645,13 +645,15 @@ fn write_all(
            become active enter the LCP; a column of M formed only when \
            Lemke reads it, i.e. for the guessed set and the variables that enter the basis \
            (`formed_columns` in `screening.csv`); K^-1 Phi columns kept across passes and \
-           increments; warm start from the last active set; a later screening pass continues \
+           increments (not solved at all on the bordered basis below); warm start from the last active set; a later screening pass continues \
            Lemke from the last pass's final basis, extended by the added conditions; from \
            {bordered} rows on, an LCP of a symmetric condition system, C = Phi^T as on this \
            footing, holds Lemke's basis as the sparse Cholesky of K bordered by the basic \
            conditions (the conditions eliminated first, K's dofs after them in K's own \
-           ordering), updated by Schur complements and refactored every {refactor} changes, \
-           so that a pivot costs about one sparse solve, and forms no column of M (the \
+           ordering; a supernodal factor), updated by Schur complements and refactored every \
+           {refactor} changes, so that a pivot costs about one sparse solve (the forward pass \
+           only over the supernodes the entering column's nonzeros reach), and forms no \
+           column of M (the \
            covering vector and the certificate's q + M z are products with M, one solve with K \
            each): `lcp::lemke_bordered`). Below that \
            (and in `paper`) Lemke stores only the \
