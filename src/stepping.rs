@@ -18,11 +18,14 @@ use std::sync::OnceLock;
 pub type EachLcp<'a> = dyn FnMut(usize, &crate::lcp::Lcp, &crate::lcp::LcpSolution) + 'a;
 
 /// Rows of an LCP from which Lemke's basis is held as the sparse factor of its bordered block
-/// ([`SolverSettings::bordered_basis_from`]). Measured on the footing study (same pivots and
-/// answers either way): level 4 (LCPs up to about 1,300 rows) 3.0 s bordered against 1.5 s dense;
-/// level 6 (up to about 5,000 rows) 41.5 s against 76 to 87 s; level 5 (up to about 2,600) about
-/// even.
-pub const BORDERED_BASIS_FROM: usize = 2000;
+/// ([`SolverSettings::bordered_basis_from`]). Measured on the footing study, `fast` (same pivots
+/// and errors either way), with the sparse forward solves of the border columns: from 500 rows
+/// against from 2,000, level 4 (LCPs up to 1,313 rows) 1.39 to 1.97 s against 2.21 to 2.38 s,
+/// level 5 (up to 2,656) 4.74 to 4.80 s against 5.19 to 5.35 s; levels 2 and 3 (up to 450 and
+/// 776 rows) even within the noise (from 250 against 2,000: 0.26 to 0.32 s against 0.28 to
+/// 0.29 s, 0.64 to 0.75 s against 0.66 to 0.69 s). `make validate`'s footing took 33.6 s of CPU
+/// against about 46 s from 2,000 (31.7 s from 250, 33.4 s from 1,000).
+pub const BORDERED_BASIS_FROM: usize = 500;
 
 /// How increments are solved. Defaults live here.
 #[derive(Debug, Clone)]

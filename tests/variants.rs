@@ -74,8 +74,8 @@ fn fast_gives_the_paper_variants_displacements_and_stresses() {
 }
 
 /// `fast` with Lemke's basis held as the sparse factor of its bordered block on every LCP
-/// (`bordered_basis_from` = 0; the default uses it from 2,000 rows, above the study's coarse
-/// levels) gives `paper`'s displacements and stresses to the same 1e-9 on the footing
+/// (`bordered_basis_from` = 0; the default uses it from 500 rows, above the LCPs of these
+/// coarse levels) gives `paper`'s displacements and stresses to the same 1e-9 on the footing
 /// (associated flow, C = Phi^T, so every LCP is offered that path, `lcp::lemke_bordered`; a
 /// failure there would fall back to the dense path unseen, so the path itself is checked pivot
 /// for pivot by that module's tests).
