@@ -62,8 +62,9 @@ pub struct LcpStrategy<'a> {
 /// an analysis: K is factored once, and a yield plane's Phi column does not change between
 /// increments. A column is reused only while the condition's Phi column is exactly the one it was
 /// solved for, so a changed gradient (another plane, another contact geometry) is solved again.
-/// It holds one column of n_free doubles per condition that has ever entered an LCP of the
-/// analysis, where the paper's path forms them anew in every increment.
+/// It holds one column of n_free doubles per condition that has ever entered an LCP solved on
+/// the dense path (or whose column was formed anyway: a shifted condition, an LCP asked for in
+/// full), where the paper's path forms them anew in every increment.
 #[derive(Debug, Clone, Default)]
 pub struct ColumnCache {
     /// Per condition index: the Phi column the stored solve belongs to, and K^-1 Phi_c (empty: none).
@@ -81,7 +82,11 @@ impl ColumnCache {
     /// out += sum_c w_c K^-1 Phi_c over the pairs (c, w_c): from the kept columns when every one
     /// is kept for its current Phi, else by one refined solve K^-1 (sum_c w_c Phi_c) (no column
     /// is solved for this alone: after an LCP on the bordered basis, which forms none, that
-    /// is one solve instead of one per condition).
+    /// is one solve instead of one per condition). The two differ by rounding (unrefined
+    /// columns against one refined solve): where the screening's margins take the solve (a
+    /// column not kept, a changed Phi, `cache_columns: false`) which conditions are screened in
+    /// can differ at rounding level, and the LCP that is solved, checked against all conditions,
+    /// with it.
     pub fn add_combination(
         &self,
         stiff: &Stiffness,
@@ -162,7 +167,8 @@ impl ColumnCache {
 /// of all the included conditions are made first, as one block: measured, single solves on
 /// demand for the columns Lemke reads cost more than the block (they are kept for the later
 /// increments anyway). On the bordered basis they are not made (a column formed anyway is
-/// solved alone, and the block is made on a fallback to the dense path), and du takes one
+/// solved alone, and the block is made on a fallback to the dense path or when `keep_problem`
+/// asks for the whole LCP), and du takes one
 /// refined solve ([`ColumnCache::add_combination`]): measured on footing level 7 (11,846
 /// dofs), fast went from 110 s to 86 s.
 ///
@@ -396,5 +402,16 @@ mod tests {
         cs.phi[1] = vec![(0, 1.0), (1, -1.0)];
         cache.prepare(&stiff, &cs, &[0, 1]);
         assert!(close(&cache.x[1], [0.0, -1.0]), "{:?}", cache.x[1]);
+        // A combination from the kept columns, 2 (1, 1) - (0, -1) = (2, 3), and, with a column
+        // not kept (its Phi changed again), from one solve: 2 K^-1 e0 - K^-1 (e0 + e1) =
+        // (2, 2) - (2, 3) = (0, -1).
+        let weights = [(0, 2.0), (1, -1.0)];
+        let mut kept = vec![0.0; 2];
+        cache.add_combination(&stiff, &cs, &weights, &mut kept);
+        assert!(close(&kept, [2.0, 3.0]), "{kept:?}");
+        cs.phi[1] = vec![(0, 1.0), (1, 1.0)];
+        let mut solved = vec![0.0; 2];
+        cache.add_combination(&stiff, &cs, &weights, &mut solved);
+        assert!(close(&solved, [0.0, -1.0]), "{solved:?}");
     }
 }

@@ -52,9 +52,9 @@ pub struct SolverSettings {
     /// ([`ColumnCache`]); `false` solves them again in every increment, as the paper does.
     pub cache_columns: bool,
     /// Form a column of M only when Lemke reads it: the columns of the variables that enter the
-    /// basis and of the guessed active set ([`solve_increment`]; the solves K^-1 Phi are made
-    /// for every included condition). `false` forms M in full before every solve, as the paper
-    /// does.
+    /// basis and of the guessed active set ([`solve_increment`]; on the dense path the solves
+    /// K^-1 Phi are made for every included condition, on the bordered basis for none).
+    /// `false` forms M in full before every solve, as the paper does.
     pub lazy_columns: bool,
     /// In a later screening pass, continue Lemke from the last pass's final basis (the added
     /// conditions' w basic; [`solve_increment`]'s `previous`), instead of a warm start from the

@@ -63,6 +63,9 @@ pub enum BorderedError {
     /// faer could not allocate the matrix or its factor.
     #[error("out of memory forming or factoring the bordered matrix: {0}")]
     OutOfMemory(String),
+    /// No free dofs and no basic conditions: nothing to factor (the dense path takes it).
+    #[error("the bordered matrix is empty (no free dofs and no basic conditions)")]
+    Empty,
 }
 
 /// Relative asymmetry of U accepted as rounding: |U_ij - U_ji| <= U_SYMMETRY max |U| of the block.
@@ -79,7 +82,11 @@ pub fn u_symmetric(cs: &Conditions, block_of: &[usize], c: usize) -> bool {
 
 /// Err(NotSymmetric(c)) for the first condition c of `z` whose row of C is not its column of
 /// Phi or whose row of U is not its column ([`u_symmetric`]).
-fn check_symmetric(cs: &Conditions, block_of: &[usize], z: &[usize]) -> Result<(), BorderedError> {
+pub fn check_symmetric(
+    cs: &Conditions,
+    block_of: &[usize],
+    z: &[usize],
+) -> Result<(), BorderedError> {
     match z
         .iter()
         .find(|&&c| cs.c[c] != cs.phi[c] || !u_symmetric(cs, block_of, c))
@@ -143,6 +150,11 @@ impl Bordered {
         let map = &stiff.map;
         let n = map.nfree;
         let size = n + z.len();
+        if size == 0 {
+            // faer's flop ratio of an empty matrix is 0 / 0, not above the forced threshold: it
+            // would come out simplicial.
+            return Err(BorderedError::Empty);
+        }
         let oom = |e: String| BorderedError::OutOfMemory(e);
         let mut pos = vec![usize::MAX; cs.len()];
         for (a, &c) in z.iter().enumerate() {
@@ -1028,10 +1040,12 @@ mod tests {
         let up = Updated::new(&stiff, &cs, &block_of, &z0).unwrap();
         let b = &up.base;
         let sn = supernodal(&b.symbolic);
-        let widest = (0..sn.n_supernodes())
-            .map(|s| sn.supernode_end()[s] - sn.supernode_begin()[s])
-            .max();
-        assert!(widest > Some(1), "{widest:?}");
+        // A supernode of several columns with rows below its diagonal block (the forward step's
+        // scatter of a wide supernode), to be reached by some change.
+        let wide = |s: usize| {
+            sn.supernode_end()[s] - sn.supernode_begin()[s] > 1
+                && !sn.supernode(s).pattern().is_empty()
+        };
         let size = b.a.nrows();
         let full_solve = |b: &Bordered, v: &[(usize, f64)]| {
             let mut dense = Mat::zeros(size, 1);
@@ -1044,10 +1058,12 @@ mod tests {
             .filter(|c| !z0.contains(c))
             .map(Change::Added)
             .chain(z0.iter().map(|&c| Change::Removed(c)));
-        let mut skipped = false;
+        let (mut skipped, mut wide_reached) = (false, false);
         for ch in changes {
             let v = up.border(ch);
-            skipped |= b.reach(v.iter().map(|e| e.0)).len() < sn.n_supernodes();
+            let reach = b.reach(v.iter().map(|e| e.0));
+            skipped |= reach.len() < sn.n_supernodes();
+            wide_reached |= reach.iter().any(|&s| wide(s));
             let full = full_solve(b, &v);
             let sparse = b.solve_sparse(&v);
             let scale = full
@@ -1055,11 +1071,15 @@ mod tests {
                 .iter()
                 .fold(0.0f64, |a, x| a.max(x.abs()));
             let err = (0..size).fold(0.0f64, |a, i| a.max((full[(i, 0)] - sparse[(i, 0)]).abs()));
-            // Two triangular solves of a well-conditioned system of 150 rows, summed in
-            // another order: rounding of a few units in 1e-16 per term.
+            // The same factor's two triangular solves, summed in another order: a difference of
+            // order cond(A_Z) times 1e-16 (A_Z is diagonally dominant here: cond of order 100).
             assert!(err <= 1e-13 * scale, "{ch:?}: {err:e} of {scale:e}");
         }
         assert!(skipped, "no forward pass skipped a supernode");
+        assert!(
+            wide_reached,
+            "no change reached a wide supernode with rows below it"
+        );
     }
 
     /// U = [[3, 0.5], [0.5, 2]]: M = [[2, -0.5], [-0.5, 0]] is indefinite; C != Phi^T is not
@@ -1078,5 +1098,11 @@ mod tests {
         assert!(matches!(e, BorderedError::NotSymmetric(1)), "{e}");
         // Without condition 1 the block is symmetric again.
         assert!(Bordered::new(&stiff, &cs, &cs.block_index(), &[0]).is_ok());
+        // Added after the reference was factored, condition 1 is refused by the refactor.
+        let block_of = cs.block_index();
+        let mut up = Updated::new(&stiff, &cs, &block_of, &[0]).unwrap();
+        up.add(1);
+        let e = up.refactor().err().unwrap();
+        assert!(matches!(e, BorderedError::NotSymmetric(1)), "{e}");
     }
 }

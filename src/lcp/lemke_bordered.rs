@@ -64,10 +64,7 @@ impl Structure<'_> {
     /// True when every row's C is its Phi^T and U is symmetric on the included conditions to
     /// [`super::bordered::U_SYMMETRY`] (U = A D A^T per point is symmetric up to rounding).
     pub fn is_symmetric(&self) -> bool {
-        self.incl.iter().all(|&c| {
-            self.cs.c[c] == self.cs.phi[c]
-                && super::bordered::u_symmetric(self.cs, self.block_of, c)
-        })
+        super::bordered::check_symmetric(self.cs, self.block_of, self.incl).is_ok()
     }
 }
 
@@ -654,49 +651,63 @@ mod tests {
         Lcp { m, q: q.to_vec() }
     }
 
-    /// [`dense_lcp`] of [`super::super::bordered::chain`].
-    fn chain_lcp(q: &[f64]) -> (Stiffness, Conditions, Lcp) {
-        let (stiff, cs) = super::super::bordered::chain();
-        let lcp = dense_lcp(&stiff, &cs, q);
-        (stiff, cs, lcp)
+    /// Lemke on the bordered basis of all of `cs`'s conditions against the dense path on
+    /// [`dense_lcp`]: the same pivots, z and w (entries of order 0.1 to 10, so rounding of
+    /// order 1e-15) and a certificate that holds; returns the pivots.
+    fn assert_as_dense(stiff: &Stiffness, cs: &Conditions, q: &[f64], guess: &[bool]) -> usize {
+        let lcp = dense_lcp(stiff, cs, q);
+        let incl: Vec<usize> = (0..cs.len()).collect();
+        let block_of = cs.block_index();
+        let s = Structure {
+            stiff,
+            cs,
+            incl: &incl,
+            block_of: &block_of,
+        };
+        assert!(s.is_symmetric());
+        let settings = LemkeSettings::default();
+        let at = format!("q {q:?} guess {guess:?}");
+        let dense = solve_lemke_warm(&lcp, &settings, guess);
+        let sparse = solve_lemke_bordered(&s, q, &settings, guess)
+            .unwrap_or_else(|p| panic!("{at}: no solution after {p} pivots"));
+        assert_eq!(dense.status, LcpStatus::Solved, "{at}");
+        assert_eq!(sparse.pivots, dense.pivots, "{at}");
+        let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
+        assert!(
+            close(&sparse.z, &dense.z),
+            "{at}: {:?} {:?}",
+            sparse.z,
+            dense.z
+        );
+        assert!(
+            sparse.certificate.holds(1e-12),
+            "{at}: {:?}",
+            sparse.certificate
+        );
+        // Its w = q + M z, from one solve with K instead of M's columns, is the dense path's.
+        assert!(
+            close(&sparse.w, &dense.w),
+            "{at}: {:?} {:?}",
+            sparse.w,
+            dense.w
+        );
+        dense.pivots
     }
 
     /// On [`super::super::bordered::lattice`], whose factor has wide supernodes and border
-    /// solves whose forward passes skip some: the same pivots and z as the dense path, from
-    /// the cold start and from a guess.
+    /// solves whose forward passes skip some: the dense path's pivots, from the cold start and
+    /// from a guess.
     #[test]
     fn matches_the_dense_path_on_a_lattice() {
         let (stiff, cs) = super::super::bordered::lattice();
         let q = [-1.0, 0.5, -2.0, -0.3, 0.2, -1.5, -0.7, -0.1, 1.0, -2.5];
-        let lcp = dense_lcp(&stiff, &cs, &q);
-        let incl: Vec<usize> = (0..cs.len()).collect();
-        let block_of = cs.block_index();
-        let s = Structure {
-            stiff: &stiff,
-            cs: &cs,
-            incl: &incl,
-            block_of: &block_of,
-        };
-        let settings = LemkeSettings::default();
         let mut guess = [false; 10];
-        for g in [None, Some([0, 2, 5])] {
-            for i in g.into_iter().flatten() {
-                guess[i] = true;
-            }
-            let dense = solve_lemke_warm(&lcp, &settings, &guess);
-            let sparse = solve_lemke_bordered(&s, &q, &settings, &guess)
-                .unwrap_or_else(|p| panic!("guess {guess:?}: no solution after {p} pivots"));
-            assert_eq!(dense.status, LcpStatus::Solved);
-            assert_eq!(sparse.pivots, dense.pivots, "guess {guess:?}");
-            assert!(dense.pivots > 3, "{}", dense.pivots);
-            // Entries of order 0.1, rounding of order 1e-16.
-            let err = sparse
-                .z
-                .iter()
-                .zip(&dense.z)
-                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
-            assert!(err < 1e-12, "guess {guess:?}: {:?} {:?}", sparse.z, dense.z);
+        let cold = assert_as_dense(&stiff, &cs, &q, &guess);
+        assert!(cold > 3, "{cold} pivots");
+        for i in [0, 2, 5] {
+            guess[i] = true;
         }
+        assert_as_dense(&stiff, &cs, &q, &guess);
     }
 
     /// Lemke on the bordered factor walks the dense path's pivots to the same solution: from
@@ -704,53 +715,19 @@ mod tests {
     /// ties (equal and zero entries of q).
     #[test]
     fn matches_the_dense_path() {
-        let incl = [0, 1, 2, 3];
+        let (stiff, cs) = super::super::bordered::chain();
         for q in [
             [-1.0, -2.0, 0.5, -0.3],
             [-1.0, -1.0, -1.0, -1.0],
             [0.0, -3.0, 0.0, -1.0],
             [2.0, -0.5, -4.0, 0.0],
         ] {
-            let (stiff, cs, lcp) = chain_lcp(&q);
-            let block_of = cs.block_index();
-            let s = Structure {
-                stiff: &stiff,
-                cs: &cs,
-                incl: &incl,
-                block_of: &block_of,
-            };
-            assert!(s.is_symmetric());
-            let settings = LemkeSettings::default();
             for guess in [
                 [false; 4],
                 [true, false, false, false],
                 [true, true, true, false],
             ] {
-                let dense = solve_lemke_warm(&lcp, &settings, &guess);
-                let sparse =
-                    solve_lemke_bordered(&s, &lcp.q, &settings, &guess).unwrap_or_else(|p| {
-                        panic!("q {q:?} guess {guess:?}: no solution after {p} pivots")
-                    });
-                assert_eq!(dense.status, LcpStatus::Solved);
-                assert_eq!(sparse.pivots, dense.pivots, "q {q:?} guess {guess:?}");
-                let close =
-                    |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
-                let at = format!("q {q:?} guess {guess:?}");
-                assert!(
-                    close(&sparse.z, &dense.z),
-                    "{at}: {:?} {:?}",
-                    sparse.z,
-                    dense.z
-                );
-                assert!(sparse.certificate.holds(1e-12), "{:?}", sparse.certificate);
-                // Its w = q + M z, from one solve with K instead of M's columns, is the dense
-                // path's (terms of order 10, so rounding of order 1e-15).
-                assert!(
-                    close(&sparse.w, &dense.w),
-                    "{at}: {:?} {:?}",
-                    sparse.w,
-                    dense.w
-                );
+                assert_as_dense(&stiff, &cs, &q, &guess);
             }
         }
     }
@@ -761,7 +738,7 @@ mod tests {
     fn a_ray_is_not_a_solution() {
         // -M has no solution with q < 0 along a direction M does not reach: with M positive
         // definite every q has one, so take M's negative through U: U = 0 makes M = -Phi^T K^-1 Phi.
-        let (stiff, mut cs, _) = chain_lcp(&[0.0; 4]);
+        let (stiff, mut cs) = super::super::bordered::chain();
         for b in cs.blocks.iter_mut() {
             b.u.iter_mut().for_each(|u| *u = 0.0);
         }

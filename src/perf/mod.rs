@@ -645,7 +645,8 @@ fn write_all(
            become active enter the LCP; a column of M formed only when \
            Lemke reads it, i.e. for the guessed set and the variables that enter the basis \
            (`formed_columns` in `screening.csv`); K^-1 Phi columns kept across passes and \
-           increments (not solved at all on the bordered basis below); warm start from the last active set; a later screening pass continues \
+           increments (on the bordered basis, see below, solved only for a shifted condition or a \
+           fallback to the dense path); warm start from the last active set; a later screening pass continues \
            Lemke from the last pass's final basis, extended by the added conditions; from \
            {bordered} rows on, an LCP of a symmetric condition system, C = Phi^T as on this \
            footing, holds Lemke's basis as the sparse Cholesky of K bordered by the basic \
