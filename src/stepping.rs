@@ -24,7 +24,9 @@ pub type EachLcp<'a> = dyn FnMut(usize, &crate::lcp::Lcp, &crate::lcp::LcpSoluti
 /// level 5 (up to 2,656) 4.74 to 4.80 s against 5.19 to 5.35 s; levels 2 and 3 (up to 450 and
 /// 776 rows) even within the noise (from 250 against 2,000: 0.26 to 0.32 s against 0.28 to
 /// 0.29 s, 0.64 to 0.75 s against 0.66 to 0.69 s). `make validate`'s footing took 33.6 s of CPU
-/// against about 46 s from 2,000 (31.7 s from 250, 33.4 s from 1,000).
+/// (31.7 s from 250, 33.4 s from 1,000), measured while a single-threaded run used the other
+/// core, against 45.8 s from 2,000 on the idle machine earlier the same day: the machine's
+/// speed varies, so only the direction of that comparison is firm.
 pub const BORDERED_BASIS_FROM: usize = 500;
 
 /// How increments are solved. Defaults live here.
