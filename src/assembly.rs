@@ -44,6 +44,12 @@ impl DofMap {
         DofMap { free, nfree }
     }
 
+    /// The entries of a sparse vector over the global dofs (a column of Phi, a row of C) that
+    /// lie on free dofs, as (free index, value).
+    pub fn on_free<'a>(&'a self, v: &'a [(usize, f64)]) -> impl Iterator<Item = (usize, f64)> + 'a {
+        v.iter().filter_map(|&(g, x)| self.free[g].map(|f| (f, x)))
+    }
+
     /// Restricts a global vector to the free dofs.
     pub fn restrict(&self, v: &[f64]) -> Vec<f64> {
         let mut r = vec![0.0; self.nfree];
@@ -489,9 +495,7 @@ impl Conditions {
 
 /// Dot product of a sparse global row with a free-dof vector.
 pub fn dot_free(row: &SparseVec, map: &DofMap, x: &[f64]) -> f64 {
-    row.iter()
-        .filter_map(|&(g, v)| map.free[g].map(|f| v * x[f]))
-        .sum()
+    map.on_free(row).map(|(f, v)| v * x[f]).sum()
 }
 
 #[cfg(test)]

@@ -320,10 +320,10 @@ fn run(
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    println!("step,load_factor,status,pivots,conditions,in_lcp,active,equilibrium,complementarity,feasibility");
+    println!("step,load_factor,status,pivots,conditions,in_lcp,active,equilibrium,complementarity,feasibility,passes,bordered_passes,fallbacks");
     for r in &analysis.history {
         println!(
-            "{},{},{:?},{},{},{},{},{:.1e},{:.1e},{:.1e}",
+            "{},{},{:?},{},{},{},{},{:.1e},{:.1e},{:.1e},{},{},{}",
             r.step,
             format_sig(r.load_factor, 15),
             r.status,
@@ -333,7 +333,10 @@ fn run(
             r.active,
             r.equilibrium,
             r.complementarity,
-            r.feasibility
+            r.feasibility,
+            r.passes,
+            r.bordered_passes,
+            r.fallbacks.len()
         );
     }
     if let Some(s) = &series {

@@ -12,7 +12,7 @@
 //! w = (r - M shift) + M z.
 
 use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
-use crate::lcp::lemke_bordered::{solve_lemke_bordered, Structure};
+use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, Structure};
 use crate::lcp::{
     restart_on_ray, solve_lemke_continued, solve_lemke_warm, Columns, LazyColumns, Lcp,
     LcpSolution, LcpStatus, LcpView, LemkeSettings, RayReport,
@@ -36,6 +36,10 @@ pub struct ReducedSolution {
     pub problem: Option<Lcp>,
     /// Columns of M that the solve formed (of `dl.len()`; before `problem` forms the rest).
     pub formed_columns: usize,
+    /// Lemke ran on the bordered basis ([`LcpStrategy::bordered_from`]).
+    pub bordered: bool,
+    /// On the bordered basis: why it handed the LCP to the dense path, if it did.
+    pub fallback: Option<Fallback>,
     /// |K du - Phi dl - q| over max(|q|, the increment's force level) (infinity norms,
     /// [`equilibrium_residual`]).
     pub equilibrium: f64,
@@ -104,10 +108,8 @@ impl ColumnCache {
         }
         let mut f = vec![0.0; stiff.map.nfree];
         for &(c, w) in weights {
-            for &(g, v) in &cs.phi[c] {
-                if let Some(i) = stiff.map.free[g] {
-                    f[i] += w * v;
-                }
+            for (i, v) in stiff.map.on_free(&cs.phi[c]) {
+                f[i] += w * v;
             }
         }
         for (o, x) in out.iter_mut().zip(stiff.solve(&f)) {
@@ -135,10 +137,8 @@ impl ColumnCache {
         let map = &stiff.map;
         let mut x = Mat::<f64>::zeros(map.nfree, missing.len());
         for (j, &c) in missing.iter().enumerate() {
-            for &(g, v) in &cs.phi[c] {
-                if let Some(f) = map.free[g] {
-                    x[(f, j)] += v;
-                }
+            for (f, v) in map.on_free(&cs.phi[c]) {
+                x[(f, j)] += v;
             }
         }
         stiff.solve_in_place(&mut x);
@@ -219,12 +219,7 @@ pub fn solve_increment(
     // C's rows on the free dofs.
     let c_free: Vec<Vec<(usize, f64)>> = incl
         .iter()
-        .map(|&c| {
-            cs.c[c]
-                .iter()
-                .filter_map(|&(g, v)| map.free[g].map(|f| (f, v)))
-                .collect()
-        })
+        .map(|&c| map.on_free(&cs.c[c]).collect())
         .collect();
     let mut position = vec![usize::MAX; cs.len()];
     for (i, &c) in incl.iter().enumerate() {
@@ -278,6 +273,7 @@ pub fn solve_increment(
         Some((old_rows?, basis))
     });
     let dense;
+    let mut fallback = None;
     let first = match &carried {
         _ if strategy.predictor_iterations > 0 && k > 0 => {
             let iterations = strategy.predictor_iterations;
@@ -289,10 +285,11 @@ pub fn solve_increment(
         }
         _ if bordered => match solve_lemke_bordered(&structure, &qz, settings, guess) {
             Ok(sol) => sol,
-            Err(spent) => {
+            Err(f) => {
                 cache.borrow_mut().prepare(stiff, cs, incl);
                 let mut sol = solve_lemke_warm(view, settings, guess);
-                sol.pivots += spent;
+                sol.pivots += f.pivots;
+                fallback = Some(f);
                 sol
             }
         },
@@ -327,6 +324,8 @@ pub fn solve_increment(
         ray,
         problem,
         formed_columns,
+        bordered,
+        fallback,
         equilibrium,
     }
 }
@@ -351,10 +350,8 @@ pub fn equilibrium_residual(
         .iter()
         .fold(force_scale.max(f64::MIN_POSITIVE), |a, v| a.max(v.abs()));
     for (&c, &l) in incl.iter().zip(dl) {
-        for &(g, v) in &cs.phi[c] {
-            if let Some(f) = stiff.map.free[g] {
-                res[f] -= v * l;
-            }
+        for (f, v) in stiff.map.on_free(&cs.phi[c]) {
+            res[f] -= v * l;
         }
     }
     // NaN-propagating maximum: a non-finite du or q must fail the certificate (f64::max drops
@@ -370,6 +367,7 @@ pub fn equilibrium_residual(
 mod tests {
     use super::*;
     use crate::assembly::DofMap;
+    use crate::lcp::lemke_bordered::FallbackReason;
     use crate::point::Point;
 
     /// A spring of stiffness k from dof 0 to dof 1 (dof 0 also grounded with k): K = [[2k, -k], [-k, k]].
@@ -413,5 +411,67 @@ mod tests {
         let mut solved = vec![0.0; 2];
         cache.add_combination(&stiff, &cs, &weights, &mut solved);
         assert!(close(&solved, [0.0, -1.0]), "{solved:?}");
+    }
+
+    /// An LCP without solution on the bordered basis: its ray hands the LCP to the dense path,
+    /// whose ray is the answer, and the solution records that it fell back and why. Condition 3
+    /// of [`crate::lcp::bordered::chain`] with U = 0 has M = -Phi^T K^-1 Phi = -1; d = -1 and no
+    /// load give q = -1, so w = -1 - z >= 0 has no z >= 0.
+    #[test]
+    fn a_fallback_from_the_bordered_basis_is_recorded() {
+        let (stiff, mut cs) = crate::lcp::bordered::chain();
+        for b in cs.blocks.iter_mut() {
+            b.u.iter_mut().for_each(|u| *u = 0.0);
+        }
+        cs.d[3] = -1.0;
+        let settings = LemkeSettings::default();
+        let strategy = LcpStrategy {
+            lemke: &settings,
+            predictor_iterations: 0,
+            restarts: 0,
+            lazy_columns: true,
+            bordered_from: Some(1),
+        };
+        let mut cache = ColumnCache::default();
+        let sol = solve_increment(
+            &stiff,
+            &[0.0; 3],
+            &cs,
+            &[3],
+            &[false],
+            strategy,
+            &mut cache,
+            None,
+            false,
+            1.0,
+        );
+        assert_eq!(sol.lcp.status, LcpStatus::RayTermination);
+        assert!(sol.bordered);
+        let f = sol.fallback.expect("the bordered solve fell back");
+        assert!(matches!(f.reason, FallbackReason::Ray), "{f}");
+        // Its pivots (z0 entered) are counted in the total, the dense path's own after them.
+        assert!(
+            f.pivots >= 1 && sol.lcp.pivots > f.pivots,
+            "{f}, {}",
+            sol.lcp.pivots
+        );
+        // Below the threshold the dense path solves it alone.
+        let dense = solve_increment(
+            &stiff,
+            &[0.0; 3],
+            &cs,
+            &[3],
+            &[false],
+            LcpStrategy {
+                bordered_from: Some(2),
+                ..strategy
+            },
+            &mut cache,
+            None,
+            false,
+            1.0,
+        );
+        assert!(!dense.bordered && dense.fallback.is_none());
+        assert_eq!(dense.lcp.pivots, sol.lcp.pivots - f.pivots);
     }
 }

@@ -161,6 +161,12 @@ pub struct StepRecord {
     pub passes: usize,
     /// Covering-vector restarts tried after rays (summed over the passes).
     pub restarts: usize,
+    /// Passes whose LCP Lemke held on the bordered basis
+    /// ([`SolverSettings::bordered_basis_from`]).
+    pub bordered_passes: usize,
+    /// Per pass whose bordered solve handed its LCP to the dense path: the pass, the pivots it
+    /// had spent and why ([`crate::lcp::lemke_bordered::Fallback`]).
+    pub fallbacks: Vec<String>,
     /// |K du - Phi dl - q| over max(|q|, the increment's force level at every dof)
     /// ([`crate::reduction::equilibrium_residual`]).
     pub equilibrium: f64,
@@ -198,6 +204,18 @@ impl StepRecord {
         self.status == LcpStatus::RayTermination && self.spectrum.is_some_and(|s| s.is_psd())
     }
 
+    /// The passes that fell back from the bordered basis to the dense path, as a clause to
+    /// append to a sentence (empty when none did).
+    pub fn fallback_note(&self) -> String {
+        if self.fallbacks.is_empty() {
+            return String::new();
+        }
+        format!(
+            "; the bordered basis fell back to the dense path ({})",
+            self.fallbacks.join("; ")
+        )
+    }
+
     /// What a ray means for this increment, from [`StepRecord::spectrum`] (empty for any other
     /// status). The LCP is the screened one: a proof covers its `in_lcp` conditions with the
     /// `screened_out` others held at zero, not the increment with every condition.
@@ -230,7 +248,7 @@ impl StepRecord {
 
 /// A run that stopped: the failed step's record.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; points involved: {}; {}", .0.step, crate::report::format::format_sig(.0.load_factor, 15), .0.status, .0.pivots, .0.in_lcp, .0.involved.join("; "), .0.ray_meaning())]
+#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; points involved: {}; {}{}", .0.step, crate::report::format::format_sig(.0.load_factor, 15), .0.status, .0.pivots, .0.in_lcp, .0.involved.join("; "), .0.ray_meaning(), .0.fallback_note())]
 pub struct StepFailure(pub Box<StepRecord>);
 
 /// An analysis in progress: the model with its state, the factored K and the history.
@@ -487,6 +505,8 @@ impl Analysis {
         let mut pivots = 0;
         let mut restarts = 0;
         let mut passes = 0;
+        let mut bordered_passes = 0;
+        let mut fallbacks = Vec::new();
         let mut previous: Option<(Vec<usize>, crate::reduction::ReducedSolution)> = None;
         loop {
             passes += 1;
@@ -524,6 +544,10 @@ impl Analysis {
             }
             pivots += sol.lcp.pivots;
             restarts += sol.ray.restarts;
+            bordered_passes += usize::from(sol.bordered);
+            if let Some(f) = &sol.fallback {
+                fallbacks.push(format!("pass {passes}: {f}"));
+            }
             let mut record = StepRecord {
                 step: self.history.len() + 1,
                 load_factor: to,
@@ -536,6 +560,8 @@ impl Analysis {
                 active: sol.lcp.z.iter().filter(|&&z| z > 0.0).count(),
                 passes,
                 restarts,
+                bordered_passes,
+                fallbacks: fallbacks.clone(),
                 equilibrium: sol.equilibrium,
                 complementarity: sol.lcp.certificate.complementarity,
                 feasibility: 0.0,
@@ -569,9 +595,9 @@ impl Analysis {
             let mut margin = vec![f64::INFINITY; nc];
             let du_max = sol.du.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             for (i, row) in cs.c.iter().enumerate() {
-                let (cdu, cdu_abs) = row
-                    .iter()
-                    .filter_map(|&(g, c)| map.free[g].map(|f| c * sol.du[f]))
+                let (cdu, cdu_abs) = map
+                    .on_free(row)
+                    .map(|(f, c)| c * sol.du[f])
                     .fold((0.0, 0.0), |(s, a), t| (s + t, a + t.abs()));
                 let c_abs: f64 = row.iter().map(|(_, c)| c.abs()).sum();
                 let b = &cs.blocks[block_of[i]];

@@ -7,7 +7,7 @@
 
 use epcontact::perf::runs::{build, level_scene, Solver, Study, Variant};
 use epcontact::scene::Scene;
-use epcontact::stepping::{Analysis, SolverSettings};
+use epcontact::stepping::{Analysis, SolverSettings, StepRecord};
 use std::path::Path;
 
 /// The state after the study scene's schedule at cell scale `s` with `variant`: displacements
@@ -16,11 +16,16 @@ fn final_state(study: Study, s: f64, variant: Variant) -> (Vec<f64>, Vec<f64>) {
     let Solver::Lcp(settings) = variant.solver() else {
         panic!("{} is not an LCP variant", variant.name());
     };
-    final_state_with(study, s, &settings)
+    let (u, stress, _) = final_state_with(study, s, &settings);
+    (u, stress)
 }
 
-/// [`final_state`] with the given settings.
-fn final_state_with(study: Study, s: f64, settings: &SolverSettings) -> (Vec<f64>, Vec<f64>) {
+/// [`final_state`] with the given settings, and the increments' records.
+fn final_state_with(
+    study: Study,
+    s: f64,
+    settings: &SolverSettings,
+) -> (Vec<f64>, Vec<f64>, Vec<StepRecord>) {
     let path = Path::new("reference").join(study.id()).join("scene.toml");
     let scene = level_scene(&Scene::read(&path).expect("scene"), study, s);
     let (model, _) = build(&scene, &path, study).expect("model");
@@ -35,7 +40,7 @@ fn final_state_with(study: Study, s: f64, settings: &SolverSettings) -> (Vec<f64
         .iter()
         .flat_map(|p| p.stress.iter().copied())
         .collect();
-    (an.u, stress)
+    (an.u, stress, an.history)
 }
 
 /// max |a - b| / max |a|.
@@ -49,10 +54,11 @@ fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
-/// Asserts that `settings` give `paper`'s final displacements and stresses to 1e-9.
-fn assert_as_paper(study: Study, s: f64, settings: &SolverSettings) {
+/// Asserts that `settings` give `paper`'s final displacements and stresses to 1e-9; returns
+/// the increments' records.
+fn assert_as_paper(study: Study, s: f64, settings: &SolverSettings) -> Vec<StepRecord> {
     let (u_paper, s_paper) = final_state(study, s, Variant::Paper);
-    let (u, stress) = final_state_with(study, s, settings);
+    let (u, stress, history) = final_state_with(study, s, settings);
     let du = relative_difference(&u_paper, &u);
     let ds = relative_difference(&s_paper, &stress);
     assert!(
@@ -60,6 +66,7 @@ fn assert_as_paper(study: Study, s: f64, settings: &SolverSettings) {
         "{} x{s}: u {du:e}, stress {ds:e}",
         study.id()
     );
+    history
 }
 
 #[test]
@@ -76,9 +83,9 @@ fn fast_gives_the_paper_variants_displacements_and_stresses() {
 /// `fast` with Lemke's basis held as the sparse factor of its bordered block on every LCP
 /// (`bordered_basis_from` = 0; the default uses it from 500 rows, above the LCPs of these
 /// coarse levels) gives `paper`'s displacements and stresses to the same 1e-9 on the footing
-/// (associated flow, C = Phi^T, so every LCP is offered that path, `lcp::lemke_bordered`; a
-/// failure there would fall back to the dense path unseen, so the path itself is checked pivot
-/// for pivot by that module's tests).
+/// (associated flow, C = Phi^T, so every LCP is offered that path, `lcp::lemke_bordered`), and
+/// every pass solved on it: none fell back to the dense path, which would give the same
+/// answer and hide a failure of the path (checked pivot for pivot by that module's tests).
 #[test]
 fn the_bordered_basis_gives_the_paper_variants_displacements_and_stresses() {
     let bordered = SolverSettings {
@@ -86,6 +93,9 @@ fn the_bordered_basis_gives_the_paper_variants_displacements_and_stresses() {
         ..SolverSettings::default()
     };
     for s in [0.25, 0.5] {
-        assert_as_paper(Study::Footing, s, &bordered);
+        for r in assert_as_paper(Study::Footing, s, &bordered) {
+            assert_eq!(r.bordered_passes, r.passes, "x{s} increment {}", r.step);
+            assert!(r.fallbacks.is_empty(), "x{s}: {:?}", r.fallbacks);
+        }
     }
 }

@@ -35,7 +35,7 @@
 //! Z changes by one condition per pivot: [`Updated`] keeps a reference factor and solves through
 //! the Schur complement of the added and removed conditions.
 
-use crate::assembly::{Conditions, Stiffness};
+use crate::assembly::{dot_free, Conditions, Stiffness};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::perm::PermRef;
@@ -165,10 +165,7 @@ impl Bordered {
         let mut phi: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
         let mut u: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
         for &c in z {
-            let mut col: Vec<(usize, f64)> = cs.phi[c]
-                .iter()
-                .filter_map(|&(g, x)| map.free[g].map(|f| (f, x)))
-                .collect();
+            let mut col: Vec<(usize, f64)> = map.on_free(&cs.phi[c]).collect();
             col.sort_by_key(|e| e.0);
             col.dedup_by(|later, kept| {
                 let same = later.0 == kept.0;
@@ -689,9 +686,9 @@ impl<'a> Updated<'a> {
         match ch {
             Change::Added(j) => {
                 let b = &self.cs.blocks[self.block_of[j]];
-                self.cs.phi[j]
-                    .iter()
-                    .filter_map(|&(g, x)| self.stiff.map.free[g].map(|f| (f, x)))
+                self.stiff
+                    .map
+                    .on_free(&self.cs.phi[j])
                     .chain(
                         (b.start..b.start + b.len)
                             .filter(|&i| self.pos0[i] != usize::MAX)
@@ -708,10 +705,7 @@ impl<'a> Updated<'a> {
         let n = self.base.n;
         match ch {
             Change::Added(j) => {
-                let dofs: f64 = self.cs.phi[j]
-                    .iter()
-                    .filter_map(|&(g, v)| self.stiff.map.free[g].map(|f| v * x[f]))
-                    .sum();
+                let dofs = dot_free(&self.cs.phi[j], &self.stiff.map, x);
                 let b = &self.cs.blocks[self.block_of[j]];
                 let block: f64 = (b.start..b.start + b.len)
                     .filter(|&i| self.pos0[i] != usize::MAX)

@@ -30,7 +30,7 @@
 //! falls back to the dense path. Measured on the footing study, the paths match the dense
 //! one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
 
-use super::bordered::Updated;
+use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
 use super::lemke::{LemkeSettings, ACCEPT_TOLERANCE, TIE_TOLERANCE};
 use super::{LcpSolution, LcpStatus};
@@ -47,6 +47,42 @@ pub const LEX_COLUMNS: usize = 16;
 pub const ROW_TIES: usize = 3;
 
 const NONE: usize = usize::MAX;
+
+/// Why Lemke on the bordered basis handed its LCP back to the dense path.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum FallbackReason {
+    /// A_Z of the guessed basis, or of a refactor along the path, could not be factored.
+    #[error("{0}")]
+    Factor(#[from] BorderedError),
+    /// The pivot limit was reached.
+    #[error("the pivot limit was reached")]
+    PivotLimit,
+    /// No entry of the entering column above the pivot tolerance: a ray (the dense path decides
+    /// what it proves).
+    #[error("ray: no entry of the entering column is above the pivot tolerance")]
+    Ray,
+    /// A zero or non-finite pivot, entering column or basic value.
+    #[error("breakdown: a zero or non-finite pivot, entering column or basic value")]
+    Breakdown,
+    /// The final basis's certificate ([`Certificate::of_product`]) does not hold.
+    #[error("the certificate of the final basis does not hold")]
+    Certificate,
+}
+
+/// A bordered solve that did not end in a certified solution: the pivots it spent and why.
+#[derive(Debug, Clone)]
+pub struct Fallback {
+    /// Pivots made before the fallback (counted in the dense path's total).
+    pub pivots: usize,
+    /// Why it fell back.
+    pub reason: FallbackReason,
+}
+
+impl std::fmt::Display for Fallback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "after {} pivots: {}", self.pivots, self.reason)
+    }
+}
 
 /// The reduced LCP's structure: row i is condition `incl[i]` of `cs`, M = U - Phi^T K^-1 Phi.
 pub struct Structure<'a> {
@@ -87,11 +123,7 @@ impl Rows {
             u: Vec::new(),
         };
         for &c in s.incl {
-            r.phi.extend(
-                cs.phi[c]
-                    .iter()
-                    .filter_map(|&(g, v)| s.stiff.map.free[g].map(|f| (f, v))),
-            );
+            r.phi.extend(s.stiff.map.on_free(&cs.phi[c]));
             r.phi_ptr.push(r.phi.len());
             let b = &cs.blocks[block_of[c]];
             r.u.extend(
@@ -432,11 +464,17 @@ impl State<'_> {
 
     /// Exchanges the variable of row r for `e`, with e's column `col`. False on a zero or
     /// non-finite pivot or a failed factorization.
-    fn pivot(&mut self, r: usize, e: usize, col: &[f64], g: Option<Mat<f64>>) -> bool {
+    fn pivot(
+        &mut self,
+        r: usize,
+        e: usize,
+        col: &[f64],
+        g: Option<Mat<f64>>,
+    ) -> Result<(), FallbackReason> {
         let m = self.m;
         let p = col[r];
         if p == 0.0 || !p.is_finite() {
-            return false;
+            return Err(FallbackReason::Breakdown);
         }
         let theta = self.b[r] / p;
         for (bi, ci) in self.b.iter_mut().zip(col) {
@@ -482,10 +520,14 @@ impl State<'_> {
         } else {
             self.z0_row = r;
         }
-        if self.upd.changes() >= REFACTOR_CHANGES && self.upd.refactor().is_err() {
-            return false;
+        if self.upd.changes() >= REFACTOR_CHANGES {
+            self.upd.refactor()?;
         }
-        self.b.iter().all(|x| x.is_finite())
+        if self.b.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err(FallbackReason::Breakdown)
+        }
     }
 
     /// (z, w) of the basic solution.
@@ -506,20 +548,23 @@ impl State<'_> {
 /// Lemke's method from the complementary basis with z basic exactly for the `guess`ed rows (as
 /// [`super::lemke::solve_lemke_warm`]: the answer if feasible, otherwise z0 enters with the
 /// covering vector d = B 1), on the bordered factor. `Ok` only for a `Solved` solution whose
-/// certificate holds; `Err` with the pivots spent for any other end (a ray, the pivot limit, a
-/// singular M_ZZ, a failed certificate), after which the caller runs the dense warm start
-/// (which walks the same path again with its own rounding scales, then its cold start).
+/// certificate holds; `Err` with the pivots spent and the reason for any other end (a ray, the
+/// pivot limit, a singular M_ZZ, a failed certificate), after which the caller runs the dense
+/// warm start (which walks the same path again with its own rounding scales, then its cold
+/// start).
 pub fn solve_lemke_bordered(
     s: &Structure,
     q: &[f64],
     settings: &LemkeSettings,
     guess: &[bool],
-) -> Result<LcpSolution, usize> {
+) -> Result<LcpSolution, Fallback> {
+    let fallback = |pivots, reason| Err(Fallback { pivots, reason });
     let m = q.len();
     let g: Vec<usize> = (0..m).filter(|&i| guess[i]).collect();
     let z0: Vec<usize> = g.iter().map(|&i| s.incl[i]).collect();
-    let Ok(upd) = Updated::new(s.stiff, s.cs, s.block_of, &z0) else {
-        return Err(0);
+    let upd = match Updated::new(s.stiff, s.cs, s.block_of, &z0) {
+        Ok(upd) => upd,
+        Err(e) => return fallback(0, e.into()),
     };
     let mut row_of = vec![NONE; s.cs.len()];
     for (i, &c) in s.incl.iter().enumerate() {
@@ -561,7 +606,7 @@ pub fn solve_lemke_bordered(
                 basis: None,
             })
         } else {
-            Err(pivots)
+            fallback(pivots, FallbackReason::Certificate)
         }
     };
     if st.b.iter().all(|&x| x >= -1e-14 * q_scale) {
@@ -587,20 +632,20 @@ pub fn solve_lemke_bordered(
     st.upd.set_fixed(fixed);
     let limit = settings.pivot_limit(m);
     if limit == 0 {
-        return Err(0);
+        return fallback(0, FallbackReason::PivotLimit);
     }
     // z0 enters with B^-1 (-d) = -1: the row of the most negative b leaves.
     let col = vec![-1.0; m];
     let pos: Vec<f64> = vec![1.0; m];
     let r = st.leaving_row(&pos, (0..m).collect());
     let mut left = st.basis[r];
-    if !st.pivot(r, 2 * m, &col, None) {
-        return Err(1);
+    if let Err(reason) = st.pivot(r, 2 * m, &col, None) {
+        return fallback(1, reason);
     }
     let mut pivots = 1;
     loop {
         if pivots >= limit {
-            return Err(pivots);
+            return fallback(pivots, FallbackReason::PivotLimit);
         }
         let entering = if left < m { left + m } else { left - m };
         let (col, g) = st.entering(entering);
@@ -608,13 +653,16 @@ pub fn solve_lemke_bordered(
         let cand: Vec<usize> = (0..m)
             .filter(|&i| col[i] > settings.pivot_tolerance * col_scale)
             .collect();
-        if cand.is_empty() || col.iter().any(|x| !x.is_finite()) {
-            return Err(pivots);
+        if col.iter().any(|x| !x.is_finite()) {
+            return fallback(pivots, FallbackReason::Breakdown);
+        }
+        if cand.is_empty() {
+            return fallback(pivots, FallbackReason::Ray);
         }
         let r = st.leaving_row(&col, cand);
         left = st.basis[r];
-        if !st.pivot(r, entering, &col, g) {
-            return Err(pivots + 1);
+        if let Err(reason) = st.pivot(r, entering, &col, g) {
+            return fallback(pivots + 1, reason);
         }
         pivots += 1;
         if left == 2 * m {
@@ -669,7 +717,7 @@ mod tests {
         let at = format!("q {q:?} guess {guess:?}");
         let dense = solve_lemke_warm(&lcp, &settings, guess);
         let sparse = solve_lemke_bordered(&s, q, &settings, guess)
-            .unwrap_or_else(|p| panic!("{at}: no solution after {p} pivots"));
+            .unwrap_or_else(|f| panic!("{at}: no solution {f}"));
         assert_eq!(dense.status, LcpStatus::Solved, "{at}");
         assert_eq!(sparse.pivots, dense.pivots, "{at}");
         let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12);
@@ -733,7 +781,8 @@ mod tests {
     }
 
     /// Lemke's path on an LCP without solution ends on a ray: the bordered path reports it as
-    /// no solution (the caller falls back to the dense path, whose ray is the proof).
+    /// no solution (the caller falls back to the dense path, whose ray is the proof), and a
+    /// guessed basis whose A_Z is indefinite as a failed factor before any pivot.
     #[test]
     fn a_ray_is_not_a_solution() {
         // -M has no solution with q < 0 along a direction M does not reach: with M positive
@@ -755,6 +804,18 @@ mod tests {
             m: Mat::from_fn(1, 1, |_, _| -1.0),
             q: vec![-1.0],
         };
-        assert!(solve_lemke_bordered(&s, &lcp.q, &LemkeSettings::default(), &[false]).is_err());
+        let f = solve_lemke_bordered(&s, &lcp.q, &LemkeSettings::default(), &[false])
+            .expect_err("a ray is no solution");
+        assert!(matches!(f.reason, FallbackReason::Ray), "{f}");
+        // Guessed basic, M_ZZ = -1 is not positive definite: A_Z has no Cholesky factor.
+        let f = solve_lemke_bordered(&s, &lcp.q, &LemkeSettings::default(), &[true])
+            .expect_err("no factor of an indefinite A_Z");
+        assert!(
+            matches!(
+                f.reason,
+                FallbackReason::Factor(BorderedError::NotPositiveDefinite(_))
+            ) && f.pivots == 0,
+            "{f}"
+        );
     }
 }

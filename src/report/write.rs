@@ -136,6 +136,29 @@ pub fn write_scene(
             worst_cp,
             worst_fe
         );
+        let bordered: usize = h.iter().map(|r| r.bordered_passes).sum();
+        if bordered > 0 {
+            let passes: usize = h.iter().map(|r| r.passes).sum();
+            let fell: Vec<String> = h
+                .iter()
+                .flat_map(|r| {
+                    r.fallbacks
+                        .iter()
+                        .map(move |f| format!("increment {}, {f}", r.step))
+                })
+                .collect();
+            let _ =
+                writeln!(
+                md,
+                "\nLemke's basis: the sparse bordered factor in {bordered} of the {passes} LCPs \
+                 (the dense inverse in the others); {}.",
+                if fell.is_empty() {
+                    "none fell back to the dense path".to_string()
+                } else {
+                    format!("{} fell back to the dense path ({})", fell.len(), fell.join("; "))
+                }
+            );
+        }
         if let Some(r) = h
             .iter()
             .filter(|r| r.out_of_plane_checked > 0)
