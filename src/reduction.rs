@@ -36,7 +36,8 @@ pub struct ReducedSolution {
     pub problem: Option<Lcp>,
     /// Columns of M that the solve formed (of `dl.len()`; before `problem` forms the rest).
     pub formed_columns: usize,
-    /// Lemke ran on the bordered basis ([`LcpStrategy::bordered_from`]).
+    /// Lemke was started on the bordered basis ([`LcpStrategy::bordered_from`]); `fallback`
+    /// says whether it handed the LCP to the dense path.
     pub bordered: bool,
     /// On the bordered basis: why it handed the LCP to the dense path, if it did.
     pub fallback: Option<Fallback>,

@@ -161,8 +161,8 @@ pub struct StepRecord {
     pub passes: usize,
     /// Covering-vector restarts tried after rays (summed over the passes).
     pub restarts: usize,
-    /// Passes whose LCP Lemke held on the bordered basis
-    /// ([`SolverSettings::bordered_basis_from`]).
+    /// Passes whose LCP was started on the bordered basis
+    /// ([`SolverSettings::bordered_basis_from`]), those that fell back included.
     pub bordered_passes: usize,
     /// Per pass whose bordered solve handed its LCP to the dense path: the pass, the pivots it
     /// had spent and why ([`crate::lcp::lemke_bordered::Fallback`]).
@@ -204,16 +204,22 @@ impl StepRecord {
         self.status == LcpStatus::RayTermination && self.spectrum.is_some_and(|s| s.is_psd())
     }
 
-    /// The passes that fell back from the bordered basis to the dense path, as a clause to
-    /// append to a sentence (empty when none did).
-    pub fn fallback_note(&self) -> String {
-        if self.fallbacks.is_empty() {
-            return String::new();
+    /// What follows the status in a failed step's message ([`StepFailure`]): the points
+    /// involved, what a ray means ([`StepRecord::ray_meaning`]) and the passes that fell back
+    /// from the bordered basis to the dense path, the last two only when there are any.
+    pub fn failure_details(&self) -> String {
+        let mut parts = vec![format!("points involved: {}", self.involved.join("; "))];
+        let ray = self.ray_meaning();
+        if !ray.is_empty() {
+            parts.push(ray);
         }
-        format!(
-            "; the bordered basis fell back to the dense path ({})",
-            self.fallbacks.join("; ")
-        )
+        if !self.fallbacks.is_empty() {
+            parts.push(format!(
+                "the bordered basis fell back to the dense path ({})",
+                self.fallbacks.join("; ")
+            ));
+        }
+        parts.join("; ")
     }
 
     /// What a ray means for this increment, from [`StepRecord::spectrum`] (empty for any other
@@ -248,7 +254,7 @@ impl StepRecord {
 
 /// A run that stopped: the failed step's record.
 #[derive(Debug, Clone, thiserror::Error)]
-#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; points involved: {}; {}{}", .0.step, crate::report::format::format_sig(.0.load_factor, 15), .0.status, .0.pivots, .0.in_lcp, .0.involved.join("; "), .0.ray_meaning(), .0.fallback_note())]
+#[error("increment {} (load factor {}) ended without a solution: {:?} after {} pivots with {} conditions in the LCP; {}", .0.step, crate::report::format::format_sig(.0.load_factor, 15), .0.status, .0.pivots, .0.in_lcp, .0.failure_details())]
 pub struct StepFailure(pub Box<StepRecord>);
 
 /// An analysis in progress: the model with its state, the factored K and the history.

@@ -26,9 +26,11 @@
 //! two rows can stay tied for dozens of columns. Rounding scales: the dense path scales each
 //! row's tests by max_k |(B^-1)_ik|, which is not available here; the tests use the largest
 //! entry of the vector tested instead. Any end other than a `Solved` basis whose certificate
-//! holds (a ray, the pivot limit, a singular M_ZZ) returns the pivots spent, and the caller
-//! falls back to the dense path. Measured on the footing study, the paths match the dense
-//! one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
+//! holds returns the pivots spent and why ([`Fallback`], [`FallbackReason`]: a factor that
+//! fails, the pivot limit, a ray, a breakdown, a certificate that does not hold), and the
+//! caller falls back to the dense path and records it
+//! ([`crate::stepping::StepRecord::fallbacks`]). Measured on the footing study, the paths
+//! match the dense one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
@@ -462,8 +464,8 @@ impl State<'_> {
             .expect("candidates")
     }
 
-    /// Exchanges the variable of row r for `e`, with e's column `col`. False on a zero or
-    /// non-finite pivot or a failed factorization.
+    /// Exchanges the variable of row r for `e`, with e's column `col`. Err on a zero or
+    /// non-finite pivot or basic value (`Breakdown`) or a failed refactor (`Factor`).
     fn pivot(
         &mut self,
         r: usize,
@@ -548,10 +550,9 @@ impl State<'_> {
 /// Lemke's method from the complementary basis with z basic exactly for the `guess`ed rows (as
 /// [`super::lemke::solve_lemke_warm`]: the answer if feasible, otherwise z0 enters with the
 /// covering vector d = B 1), on the bordered factor. `Ok` only for a `Solved` solution whose
-/// certificate holds; `Err` with the pivots spent and the reason for any other end (a ray, the
-/// pivot limit, a singular M_ZZ, a failed certificate), after which the caller runs the dense
-/// warm start (which walks the same path again with its own rounding scales, then its cold
-/// start).
+/// certificate holds; `Err` with the pivots spent and the reason ([`FallbackReason`]) for any
+/// other end, after which the caller runs the dense warm start (which walks the same path
+/// again with its own rounding scales, then its cold start).
 pub fn solve_lemke_bordered(
     s: &Structure,
     q: &[f64],

@@ -137,28 +137,30 @@ pub fn write_scene(
             worst_fe
         );
         let bordered: usize = h.iter().map(|r| r.bordered_passes).sum();
-        if bordered > 0 {
-            let passes: usize = h.iter().map(|r| r.passes).sum();
-            let fell: Vec<String> = h
-                .iter()
-                .flat_map(|r| {
-                    r.fallbacks
-                        .iter()
-                        .map(move |f| format!("increment {}, {f}", r.step))
-                })
-                .collect();
-            let _ =
-                writeln!(
-                md,
-                "\nLemke's basis: the sparse bordered factor in {bordered} of the {passes} LCPs \
-                 (the dense inverse in the others); {}.",
-                if fell.is_empty() {
-                    "none fell back to the dense path".to_string()
-                } else {
-                    format!("{} fell back to the dense path ({})", fell.len(), fell.join("; "))
-                }
-            );
-        }
+        let passes: usize = h.iter().map(|r| r.passes).sum();
+        let fell: Vec<String> = h
+            .iter()
+            .flat_map(|r| {
+                r.fallbacks
+                    .iter()
+                    .map(move |f| format!("increment {}, {f}", r.step))
+            })
+            .collect();
+        let basis = if bordered == 0 && passes == 1 {
+            "the dense inverse in its one LCP".to_string()
+        } else if bordered == 0 {
+            format!("the dense inverse in all {passes} LCPs")
+        } else {
+            let fallbacks = match fell.len() {
+                0 => "none fell back to the dense path".to_string(),
+                n => format!("{n} fell back to the dense path ({})", fell.join("; ")),
+            };
+            format!(
+                "started on the sparse bordered factor in {bordered} of the {passes} LCPs, the \
+                 dense inverse in the others; {fallbacks}"
+            )
+        };
+        let _ = writeln!(md, "\nLemke's basis: {basis}.");
         if let Some(r) = h
             .iter()
             .filter(|r| r.out_of_plane_checked > 0)
