@@ -31,6 +31,15 @@
 //! caller falls back to the dense path and records it
 //! ([`crate::stepping::StepRecord::fallbacks`]). Measured on the footing study, the paths
 //! match the dense one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
+//!
+//! Where the time goes, profiled (perf, frame pointers, a throwaway driver) on footing level 8
+//! (24,143 dofs, 73,450 pivots, 930 s), in per cent of the run: the entering columns' border
+//! solves 21, the removal solves of conditions of the reference 16.6, the lexicographic test's
+//! solves of columns of B^-1 that are not kept 16.7 (faer's full solve of a unit right-hand
+//! side; a sparse forward pass for them could save at most their forward half, and was not
+//! measurable against this machine's noise), the refactors every [`REFACTOR_CHANGES`] changes
+//! 12.8, the Schur corrections 10.1, the rows of the non-basic conditions (`State::m_row`) 5.6,
+//! and everything outside Lemke (screening, feasibility, assembly) 8.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
