@@ -304,6 +304,9 @@ impl Bordered {
     /// the factor, and no faster within the machine's noise: not kept.)
     pub fn solve_sparse(&self, b: &[(usize, f64)]) -> Mat<f64> {
         let size = self.a.nrows();
+        if b.is_empty() {
+            return Mat::zeros(size, 1);
+        }
         let l = SupernodalLltRef::new(supernodal(&self.symbolic), &self.values);
         let mut x = vec![0.0; size];
         for &(i, v) in b {
@@ -744,12 +747,30 @@ impl<'a> Updated<'a> {
     }
 
     /// A0^-1 of the right-hand sides `r` over the current Z, put on the rows of Z0 (0 on the
-    /// dofs and on the removed conditions).
+    /// dofs and on the removed conditions). A single right-hand side is solved by
+    /// [`Bordered::solve_sparse`] from its nonzeros: a unit one (a column or row of B^-1 for
+    /// the lexicographic test) visits forward only the supernodes it reaches, and even a dense
+    /// one was measured 1.8 to 2.3 times faster than faer's full solve (which allocates and
+    /// permutes; footing K of 6,023 to 24,143 dofs: 0.51 against 1.18 ms, 4.3 against 7.8 ms),
+    /// a unit one 2.4 to 4.7 times. On footing level 8, where the lexicographic solves were
+    /// 16.7 % of the run, `fast` took 846 s against 908 s with them solved so (the two binaries
+    /// run at the same time, the same pivots and error; on level 6 the two were even within
+    /// the noise).
     fn reference_solve(&self, r: &Mat<f64>) -> Mat<f64> {
         let (n, size, k) = (self.base.n, self.base.a.nrows(), r.ncols());
-        let b = Mat::from_fn(size, k, |i, col| match i.checked_sub(n) {
-            Some(a) if self.at[self.z0[a]] != usize::MAX => r[(self.at[self.z0[a]], col)],
-            _ => 0.0,
+        let on_z0 = |a: usize, col: usize| match self.at[self.z0[a]] {
+            usize::MAX => 0.0,
+            at => r[(at, col)],
+        };
+        if k == 1 {
+            let nonzeros: Vec<(usize, f64)> = (0..self.z0.len())
+                .map(|a| (n + a, on_z0(a, 0)))
+                .filter(|e| e.1 != 0.0)
+                .collect();
+            return self.base.solve_sparse(&nonzeros);
+        }
+        let b = Mat::from_fn(size, k, |i, col| {
+            i.checked_sub(n).map_or(0.0, |a| on_z0(a, col))
         });
         self.base.solve_unrefined(b)
     }
@@ -966,6 +987,50 @@ mod tests {
             (x[0] - 0.5).abs() < 1e-15 && close(&y, [-0.5, -0.5]),
             "{x:?} {y:?}"
         );
+    }
+
+    /// On [`lattice`] with one condition of Z0 removed and one added: one right-hand side
+    /// at a time (the sparse solve of `reference_solve`, from a unit vector to every entry
+    /// nonzero) and the same ones as a block (faer's full solve) give the same [y; x], which
+    /// is that of a fresh factorization of the same Z.
+    #[test]
+    fn single_and_block_reference_solves_agree() {
+        let (stiff, cs) = lattice();
+        let block_of = cs.block_index();
+        let z0: Vec<usize> = (0..cs.len() - 1).collect();
+        let mut up = Updated::new(&stiff, &cs, &block_of, &z0).unwrap();
+        up.remove(2);
+        up.add(cs.len() - 1);
+        let z = up.current().to_vec();
+        let fresh = Bordered::new(&stiff, &cs, &block_of, &z).unwrap();
+        // A unit vector on a condition of Z0, one on the added condition, and a dense one.
+        let mut r = Mat::<f64>::zeros(z.len(), 3);
+        r[(0, 0)] = 1.0;
+        r[(z.len() - 1, 1)] = 1.0;
+        for i in 0..z.len() {
+            r[(i, 2)] = 1.0 + i as f64;
+        }
+        let block = up.solve_cols(&r);
+        for col in 0..3 {
+            let one: Vec<f64> = r.col_as_slice(col).to_vec();
+            let single = up.solve_cols(&Mat::from_fn(z.len(), 1, |i, _| one[i]));
+            let (xe, ye) = fresh.solve(&one);
+            let expected: Vec<f64> = ye.into_iter().chain(xe).collect();
+            let scale = expected.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (what, got) in [
+                ("single", single.col_as_slice(0)),
+                ("block", block.col_as_slice(col)),
+            ] {
+                let err = got
+                    .iter()
+                    .zip(&expected)
+                    .fold(0.0f64, |a, (g, e)| a.max((g - e).abs()));
+                assert!(
+                    err <= 1e-13 * scale,
+                    "column {col}, {what}: {err:e} of {scale:e}"
+                );
+            }
+        }
     }
 
     /// On [`chain`], along a sequence of additions and removals (a removed condition added back, an
