@@ -43,12 +43,12 @@ use faer::sparse::linalg::cholesky::supernodal::{
     SupernodalLltRef, SupernodeRef, SymbolicSupernodalCholesky,
 };
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
-    SymbolicCholeskyRaw, SymmetricOrdering,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw,
+    SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, Mat, Par, Side};
+use faer::{Mat, Par, Side};
 
 /// Why A_Z could not be formed or factored.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -346,17 +346,19 @@ impl Bordered {
         x + res
     }
 
-    /// A_Z^-1 rhs from the factor alone.
+    /// A_Z^-1 rhs from the factor alone, by faer's full solve (the tests' reference).
+    #[cfg(test)]
     fn solve_unrefined(&self, mut rhs: Mat<f64>) -> Mat<f64> {
         let scratch = self
             .symbolic
             .solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(
-            Conj::No,
-            rhs.as_mut(),
-            Par::Seq,
-            MemStack::new(&mut MemBuffer::new(scratch)),
-        );
+        faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values)
+            .solve_in_place_with_conj(
+                faer::Conj::No,
+                rhs.as_mut(),
+                Par::Seq,
+                MemStack::new(&mut MemBuffer::new(scratch)),
+            );
         rhs
     }
 }
@@ -674,11 +676,7 @@ impl<'a> Updated<'a> {
 
     /// Sets the fixed right-hand side (a value per condition) of [`Updated::solve_fixed`].
     pub fn set_fixed(&mut self, values: Vec<f64>) {
-        let (n, size) = (self.base.n, self.base.a.nrows());
-        let b = Mat::from_fn(size, 1, |i, _| {
-            i.checked_sub(n).map_or(0.0, |a| values[self.z0[a]])
-        });
-        let w = self.base.solve_unrefined(b);
+        let w = self.reference_column(|a| values[self.z0[a]]);
         self.fixed = Some((values, w));
     }
 
@@ -747,32 +745,37 @@ impl<'a> Updated<'a> {
     }
 
     /// A0^-1 of the right-hand sides `r` over the current Z, put on the rows of Z0 (0 on the
-    /// dofs and on the removed conditions). A single right-hand side is solved by
-    /// [`Bordered::solve_sparse`] from its nonzeros: a unit one (a column or row of B^-1 for
-    /// the lexicographic test) visits forward only the supernodes it reaches, and even a dense
-    /// one was measured 1.8 to 2.3 times faster than faer's full solve (which allocates and
-    /// permutes; footing K of 6,023 to 24,143 dofs: 0.51 against 1.18 ms, 4.3 against 7.8 ms),
-    /// a unit one 2.4 to 4.7 times. On footing level 8, where the lexicographic solves were
-    /// 16.7 % of the run, `fast` took 846 s against 908 s with them solved so (the two binaries
-    /// run at the same time, the same pivots and error; on level 6 the two were even within
-    /// the noise).
+    /// dofs and on the removed conditions), one column at a time ([`Updated::reference_column`]).
     fn reference_solve(&self, r: &Mat<f64>) -> Mat<f64> {
-        let (n, size, k) = (self.base.n, self.base.a.nrows(), r.ncols());
-        let on_z0 = |a: usize, col: usize| match self.at[self.z0[a]] {
-            usize::MAX => 0.0,
-            at => r[(at, col)],
-        };
-        if k == 1 {
-            let nonzeros: Vec<(usize, f64)> = (0..self.z0.len())
-                .map(|a| (n + a, on_z0(a, 0)))
-                .filter(|e| e.1 != 0.0)
-                .collect();
-            return self.base.solve_sparse(&nonzeros);
-        }
-        let b = Mat::from_fn(size, k, |i, col| {
-            i.checked_sub(n).map_or(0.0, |a| on_z0(a, col))
-        });
-        self.base.solve_unrefined(b)
+        let cols: Vec<Mat<f64>> = (0..r.ncols())
+            .map(|col| {
+                self.reference_column(|a| match self.at[self.z0[a]] {
+                    usize::MAX => 0.0,
+                    at => r[(at, col)],
+                })
+            })
+            .collect();
+        Mat::from_fn(self.base.a.nrows(), r.ncols(), |i, col| cols[col][(i, 0)])
+    }
+
+    /// A0^-1 b for the b with `value(a)` on the row of Z0's condition a and 0 on the dofs,
+    /// solved by [`Bordered::solve_sparse`] from b's nonzeros. A unit b (a column or row of
+    /// B^-1 for the lexicographic test) is solved forward only over the supernodes it reaches,
+    /// and even a dense one (Lemke's q, the covering vector) was measured 1.8 to 2.3 times
+    /// faster than faer's full solve, which allocates and permutes (the footing's K of 6,023 to
+    /// 24,143 dofs: 0.51 against 1.18 ms, 4.3 against 7.8 ms), a unit one 2.4 to 4.7 times. On
+    /// footing level 8, where the lexicographic test's column solves were 16.7 % of the run,
+    /// `fast` took 846 s against 908 s with only the unit right-hand sides solved so (the two
+    /// binaries run at the same time, the same pivots and error; indistinguishable within the
+    /// noise on level 6); the dense ones, two per LCP and one per refactor, were not timed
+    /// there.
+    fn reference_column(&self, value: impl Fn(usize) -> f64) -> Mat<f64> {
+        let n = self.base.n;
+        let nonzeros: Vec<(usize, f64)> = (0..self.z0.len())
+            .map(|a| (n + a, value(a)))
+            .filter(|e| e.1 != 0.0)
+            .collect();
+        self.base.solve_sparse(&nonzeros)
     }
 
     /// [`Updated::correct`] of w (one column, `r(c)` the right-hand side of an added condition
@@ -989,10 +992,10 @@ mod tests {
         );
     }
 
-    /// On [`lattice`] with one condition of Z0 removed and one added: one right-hand side
-    /// at a time (the sparse solve of `reference_solve`, from a unit vector to every entry
-    /// nonzero) and the same ones as a block (faer's full solve) give the same [y; x], which
-    /// is that of a fresh factorization of the same Z.
+    /// On [`lattice`] with one condition of Z0 removed and one added: right-hand sides from a
+    /// unit vector (on a condition of Z0, and on the added one, with no nonzero on Z0) to every
+    /// entry nonzero, one at a time and as a block, give the [y; x] of a fresh factorization of
+    /// the same Z solved by faer.
     #[test]
     fn single_and_block_reference_solves_agree() {
         let (stiff, cs) = lattice();

@@ -36,8 +36,8 @@
 //! (24,143 dofs, 73,450 pivots, 930 s), in per cent of the run: the entering columns' border
 //! solves 21, the removal solves of conditions of the reference 16.6, the lexicographic test's
 //! solves of columns of B^-1 that are not kept 16.7 (faer's full solve of a unit right-hand
-//! side at the time; now [`super::bordered::Bordered::solve_sparse`], 846 s against 908 s on
-//! this level), the refactors every [`REFACTOR_CHANGES`] changes
+//! side at the time; now [`super::bordered::Bordered::solve_sparse`]: 846 s against 908 s on
+//! this level with these unit right-hand sides solved so), the refactors every [`REFACTOR_CHANGES`] changes
 //! 12.8, the Schur corrections 10.1, the rows of the non-basic conditions (`State::m_row`) 5.6,
 //! and everything outside Lemke (screening, feasibility, assembly) 8.
 
