@@ -160,7 +160,7 @@ pub fn write_scene(
                  dense inverse in the others; {fallbacks}"
             )
         };
-        let _ = writeln!(md, "\nLemke's basis: {basis}.");
+        let _ = writeln!(md, "\nLemke's basis in the main run: {basis}.");
         if let Some(r) = h
             .iter()
             .filter(|r| r.out_of_plane_checked > 0)
