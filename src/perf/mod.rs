@@ -10,7 +10,7 @@
 //! measured on the same model.
 //!
 //! Outputs: `reports/perf/` (`work_precision.csv`, `physical_limit.csv`, `skipped.csv`,
-//! `screening.csv`, `conditions.csv`, two PNG figures, `README.md`); `--quick` writes the same to
+//! `screening.csv`, two PNG figures, `README.md`); `--quick` writes the same to
 //! `reports/perf-quick/` (gitignored) so a smoke run never overwrites the committed study.
 
 pub mod runs;
@@ -519,7 +519,7 @@ fn write_all(
 
     // Screening on the finest level fast completed, per increment.
     let mut sc = String::from(
-        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,active,pivots,feasibility,tolerance,certified\n",
+        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,bordered_passes,fallbacks,active,pivots,feasibility,tolerance,certified\n",
     );
     // `fast` runs the default settings.
     let tol = crate::stepping::SolverSettings::default().feasibility_tolerance;
@@ -533,7 +533,7 @@ fn write_all(
             for h in &r.result.history {
                 let _ = writeln!(
                     sc,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     st.id(),
                     r.level,
                     h.step,
@@ -542,6 +542,8 @@ fn write_all(
                     h.formed_columns,
                     h.screened_out,
                     h.passes,
+                    h.bordered_passes,
+                    h.fallbacks.len(),
                     h.active,
                     h.pivots,
                     g(h.feasibility),
@@ -955,7 +957,7 @@ fn write_all(
             st.id()
         );
     }
-    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}:\n");
+    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `fallbacks` those of them handed to the dense path (listed under the table with their reasons):\n");
     for r in &screen_rows {
         let _ = writeln!(
             md,
@@ -964,22 +966,29 @@ fn write_all(
             r.level,
             r.result.dofs
         );
-        let _ = writeln!(md, "| step | conditions | in LCP | columns of M formed | screened out | passes | active | pivots | feasibility | certified |\n|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| step | conditions | in LCP | columns of M formed | screened out | passes | on the bordered basis | fallbacks | active | pivots | feasibility | certified |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
         for h in &r.result.history {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
                 h.step,
                 h.conditions,
                 h.in_lcp,
                 h.formed_columns,
                 h.screened_out,
                 h.passes,
+                h.bordered_passes,
+                h.fallbacks.len(),
                 h.active,
                 h.pivots,
                 h.feasibility,
                 h.certified
             );
+        }
+        for h in &r.result.history {
+            for f in &h.fallbacks {
+                let _ = writeln!(md, "\n- fallback in step {}, {f}", h.step);
+            }
         }
         let _ = writeln!(md);
     }
