@@ -33,13 +33,16 @@
 //! match the dense one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
 //!
 //! Where the time goes, profiled (perf, frame pointers, a throwaway driver) on footing level 8
-//! (24,143 dofs, 73,450 pivots, 930 s), in per cent of the run: the entering columns' border
-//! solves 21, the removal solves of conditions of the reference 16.6, the lexicographic test's
-//! solves of columns of B^-1 that are not kept 16.7 (faer's full solve of a unit right-hand
-//! side at the time; now [`super::bordered::Bordered::solve_sparse`]: 846 s against 908 s on
-//! this level with these unit right-hand sides solved so), the refactors every [`REFACTOR_CHANGES`] changes
-//! 12.8, the Schur corrections 10.1, the rows of the non-basic conditions (`State::m_row`) 5.6,
-//! and everything outside Lemke (screening, feasibility, assembly) 8.
+//! (24,143 dofs, 73,450 pivots, 669 s with another run on the second core), in per cent of the
+//! run: the entering columns' border solves 24.7, the removal solves of conditions of the
+//! reference 19.3, the refactors every [`REFACTOR_CHANGES`] changes 16.6, the Schur corrections
+//! 12.6 (`correct_with_fixed` 8.4, `solve_fixed` 4.2), the lexicographic test 7.5, the rows of
+//! the non-basic conditions (`State::m_row`) 7.3, the rest of Lemke's loop 7.0, everything
+//! outside Lemke (screening, feasibility, assembly) 2.4. On level 7 (11,846 dofs, 31,506
+//! pivots, a build on the other core for part of it) every part of Lemke is within 3 points of
+//! these except the lexicographic test's 1.5: from level 7 to 8 the pivots grow 2.3 times and
+//! each part's cost per pivot 2.05 to 2.75 times (the entering solves the most), the
+//! lexicographic test's 12 times (more ties).
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
