@@ -37,12 +37,12 @@
 //! run: the entering columns' border solves 24.7, the removal solves of conditions of the
 //! reference 19.3, the refactors every [`REFACTOR_CHANGES`] changes 16.6, the Schur corrections
 //! 12.6 (`correct_with_fixed` 8.4, `solve_fixed` 4.2), the lexicographic test 7.5, the rows of
-//! the non-basic conditions (`State::m_row`) 7.3, the rest of Lemke's loop 7.0, everything
-//! outside Lemke (screening, feasibility, assembly) 2.4. On level 7 (11,846 dofs, 31,506
-//! pivots, a build on the other core for part of it) every part of Lemke is within 3 points of
-//! these except the lexicographic test's 1.5: from level 7 to 8 the pivots grow 2.3 times and
-//! each part's cost per pivot 2.05 to 2.75 times (the entering solves the most), the
-//! lexicographic test's 12 times (more ties).
+//! the non-basic conditions (`State::m_row`) 7.3, the rest of Lemke's loop 9.6 (entries of U
+//! 1.8, the first factor 0.5, the products with M 0.3), everything outside Lemke (screening,
+//! feasibility, assembly) 2.4. On level 7 (11,846 dofs, 31,506 pivots; 139 s beside a build,
+//! against 71 s in the study, so only its shares are comparable) every part of Lemke has a
+//! share within 3 points of these except the lexicographic test, 1.5 per cent there: more ties
+//! on the finer mesh.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
