@@ -51,8 +51,13 @@ use super::{LcpSolution, LcpStatus};
 use crate::assembly::{Conditions, Stiffness};
 use faer::Mat;
 
-/// Changes of Z after which the reference factor is made anew.
-pub const REFACTOR_CHANGES: usize = 48;
+/// Changes of Z after which the reference factor is made anew: a refactor costs one numeric
+/// factorization, every change kept costs a Schur correction in each later solve, so the best
+/// count balances the two. Measured on the footing in pairs of runs at the same time (the same
+/// pivots and errors in all): level 7 (11,846 dofs) 95 s with 48 against 85 s with 96 (twice),
+/// 96 and 144 within 2 %, 192 slower than 144; level 8 (24,143 dofs) 637 s with 48 against
+/// 613 s with 96. The profile in the module doc was taken with 48.
+pub const REFACTOR_CHANGES: usize = 96;
 
 /// Columns of B^-1 kept for the lexicographic ratio test (updated by every pivot).
 pub const LEX_COLUMNS: usize = 16;
