@@ -33,16 +33,15 @@
 //! match the dense one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
 //!
 //! Where the time goes, profiled (perf, frame pointers, a throwaway driver) on footing level 8
-//! (24,143 dofs, 73,450 pivots, 669 s with another run on the second core), in per cent of the
-//! run: the entering columns' border solves 24.7, the removal solves of conditions of the
-//! reference 19.3, the refactors every [`REFACTOR_CHANGES`] changes 16.6, the Schur corrections
-//! 12.6 (`correct_with_fixed` 8.4, `solve_fixed` 4.2), the lexicographic test 7.5, the rows of
-//! the non-basic conditions (`State::m_row`) 7.3, the rest of Lemke's loop 9.6 (entries of U
-//! 1.8, the first factor 0.5, the products with M 0.3), everything outside Lemke (screening,
-//! feasibility, assembly) 2.4. On level 7 (11,846 dofs, 31,506 pivots; 139 s beside a build,
-//! against 71 s in the study, so only its shares are comparable) every part of Lemke has a
-//! share within 3 points of these except the lexicographic test, 1.5 per cent there: more ties
-//! on the finer mesh.
+//! (24,143 dofs, 73,450 pivots, 669 s with another run on the second core), in per cent of the run:
+//! the entering columns' border solves 24.7, the removal solves of conditions of the reference
+//! 19.3, the refactors (every 48 changes then, [`REFACTOR_CHANGES`]) 16.6, the Schur corrections
+//! 12.6 (`correct_with_fixed` 8.4, `solve_fixed` 4.2), the lexicographic test 7.5, the rows of the
+//! non-basic conditions (`State::m_row`) 7.3, the rest of Lemke's loop 9.6 (entries of U 1.8, the
+//! first factor 0.5, the products with M 0.3), everything outside Lemke (screening, feasibility,
+//! assembly) 2.4. On level 7 (11,846 dofs, 31,506 pivots; 139 s beside a build, against 71 s in the
+//! study, so only its shares are comparable) every part of Lemke has a share within 3 points of
+//! these except the lexicographic test, 1.5 per cent there: more ties on the finer mesh.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
