@@ -775,6 +775,33 @@ mod tests {
         assert_as_dense(&stiff, &cs, &q, &guess);
     }
 
+    /// A path long enough to refactor the reference factor on the way ([`REFACTOR_CHANGES`]):
+    /// a chain of n dofs (neighbours and ground joined by unit springs) with one condition per
+    /// dof, Phi = e_i and U = 10. K^-1 is positive with eigenvalues at most 1, so
+    /// M = 10 I - K^-1 is a Z-matrix that is positive definite, M^-1 >= 0, and q < 0 makes every
+    /// condition active. From the cold start Z grows from empty to all n > REFACTOR_CHANGES
+    /// conditions while the reference is the empty set, so its changes reach the threshold and
+    /// the factor is made anew at least once before the dense path's pivots end.
+    #[test]
+    fn a_path_that_refactors_matches_the_dense_path() {
+        use crate::assembly::DofMap;
+        use crate::point::Point;
+        let n = REFACTOR_CHANGES + 34;
+        let mut points: Vec<Point> = (0..n)
+            .map(|i| Point::spring(vec![i], &[1.0], 1.0))
+            .collect();
+        points.extend((1..n).map(|i| Point::spring(vec![i - 1, i], &[-1.0, 1.0], 1.0)));
+        let stiff = Stiffness::assemble(&points, DofMap::new(n, &[])).unwrap();
+        let mut cs = Conditions::default();
+        for i in 0..n {
+            cs.push_block(i, &[i], |_, _| 1.0, |_, _| 1.0, vec![10.0], &[0.0], &[0.0]);
+        }
+        // Distinct entries, so no ratio test ties.
+        let q: Vec<f64> = (0..n).map(|i| -1.0 - 0.01 * i as f64).collect();
+        let pivots = assert_as_dense(&stiff, &cs, &q, &vec![false; n]);
+        assert!(pivots > n, "{pivots} pivots for {n} active conditions");
+    }
+
     /// Lemke on the bordered factor walks the dense path's pivots to the same solution: from
     /// the cold start and from guesses (feasible at once, and not), on right-hand sides with
     /// ties (equal and zero entries of q).
