@@ -39,9 +39,10 @@
 //! 12.6 (`correct_with_fixed` 8.4, `solve_fixed` 4.2), the lexicographic test 7.5, the rows of the
 //! non-basic conditions (`State::m_row`) 7.3, the rest of Lemke's loop 9.6 (entries of U 1.8, the
 //! first factor 0.5, the products with M 0.3), everything outside Lemke (screening, feasibility,
-//! assembly) 2.4. On level 7 (11,846 dofs, 31,506 pivots; 139 s beside a build, against 71 s in the
-//! study, so only its shares are comparable) every part of Lemke has a share within 3 points of
-//! these except the lexicographic test, 1.5 per cent there: more ties on the finer mesh.
+//! assembly) 2.4. On level 7 (11,846 dofs, 31,506 pivots; 139 s beside a build, against 71 s in
+//! the study on `4c3608b`, so only its shares are comparable) every part of Lemke has a share
+//! within 3 points of these except the lexicographic test, 1.5 per cent there: more ties on the
+//! finer mesh.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
