@@ -778,9 +778,10 @@ mod tests {
 
     /// A path long enough to refactor the reference factor on the way ([`REFACTOR_CHANGES`]):
     /// a chain of n dofs (neighbours and ground joined by unit springs) with one condition per
-    /// dof, Phi = e_i and U = 10. K^-1 is positive with eigenvalues at most 1, so
-    /// M = 10 I - K^-1 is a Z-matrix that is positive definite, M^-1 >= 0, and q < 0 makes every
-    /// condition active. From the cold start Z grows from empty to all n > REFACTOR_CHANGES
+    /// dof, Phi = e_i and U = 10. K (a Laplacian plus I) is an M-matrix with eigenvalues at least
+    /// 1, so K^-1 is entrywise positive with eigenvalues at most 1, M = 10 I - K^-1 is a Z-matrix
+    /// with eigenvalues at least 9, hence M^-1 >= 0 without a zero row, and q < 0 makes
+    /// z = -M^-1 q > 0: every condition active. From the cold start Z grows from empty to all n > REFACTOR_CHANGES
     /// conditions while the reference is the empty set, so its changes reach the threshold and
     /// the factor is made anew at least once before the dense path's pivots end.
     #[test]
