@@ -434,7 +434,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let (mut hs, mut e1, mut e2) = (Vec::new(), Vec::new(), Vec::new());
     for &s in &prm.refinement {
         let sc = super::refined(scene, s);
-        let (rc, nd, hist, m, _) = penalty_run(&sc, path)?;
+        let (rc, nd, _, m, _) = penalty_run(&sc, path)?;
         let hh = contact_spacing(&nd[0]);
         let err: Vec<f64> = rc
             .iter()
@@ -453,7 +453,6 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         hs.push(hh);
         e1.push(err[0]);
         e2.push(err.get(1).copied().unwrap_or(f64::NAN));
-        let _ = hist;
     }
     let o1 = observed_order(&hs, &e1);
     let o2 = observed_order(&hs, &e2);
