@@ -32,17 +32,25 @@
 //! ([`crate::stepping::StepRecord::fallbacks`]). Measured on the footing study, the paths
 //! match the dense one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
 //!
-//! Where the time goes, profiled (perf, frame pointers, a throwaway driver) on footing level 8
-//! (24,143 dofs, 73,450 pivots, 669 s with another run on the second core), in per cent of the run:
-//! the entering columns' border solves 24.7, the removal solves of conditions of the reference
-//! 19.3, the refactors (every 48 changes then, [`REFACTOR_CHANGES`]) 16.6, the Schur corrections
-//! 12.6 (`correct_with_fixed` 8.4, `solve_fixed` 4.2), the lexicographic test 7.5, the rows of the
-//! non-basic conditions (`State::m_row`) 7.3, the rest of Lemke's loop 9.6 (entries of U 1.8, the
-//! first factor 0.5, the products with M 0.3), everything outside Lemke (screening, feasibility,
-//! assembly) 2.4. On level 7 (11,846 dofs, 31,506 pivots; 139 s beside a build, against 71 s in
-//! the study on `4c3608b`, so only its shares are comparable) every part of Lemke has a share
-//! within 3 points of these except the lexicographic test, 1.5 per cent there: more ties on the
-//! finer mesh.
+//! Where the time goes, profiled (perf at 250 Hz, a throwaway driver built as the study is,
+//! with frame pointers added) on footing level 8 (24,143 dofs, 73,450 pivots, 582 s under
+//! perf), with [`REFACTOR_CHANGES`] = 96, in per cent of the 145,399 samples, each counted once
+//! by the first of these that is on its stack: the refactors 8.6; the lexicographic test 6.2
+//! (its rows of B^-1 1.1); the entering columns' border solves 21.8; the removal solves of
+//! conditions of the reference 15.1; the rest of Z's changes (Schur entries, relayout) 2.3; the
+//! Schur corrections 22.4 (`correct_with_fixed` 15.3, `solve_fixed` 7.2; about 6.9 of the 22.4
+//! is copying their columns); the basis solves and products with M (q, d, the final w) 0.4;
+//! the rows of the non-basic conditions (`State::m_row`) 7.5; the first factor 0.5; the rest of
+//! Lemke's loop 8.4 (entries of U 1.3, the pivot's own updates of b and the kept columns 1.8,
+//! building the solves' columns 2.1); everything outside Lemke (screening, feasibility,
+//! assembly) 2.1; stacks that perf could not walk (faer's dense kernels inside the
+//! factorizations, malloc) 4.7. So about 37 per cent of the run is the sparse solves of the
+//! entering and leaving conditions and 31 per cent the refactors and the Schur corrections that
+//! stand in for them, each O(n) per pivot. A build without `target-cpu=native` took 693 s with
+//! every share within 1 point of these. A profile of the same level with 48 gave the refactors
+//! 16.6 and the Schur corrections 12.6 (the entering and removal solves, the lexicographic test
+//! and the rows within 4.2 points of the above): doubling the changes between refactors halved
+//! the one and nearly doubled the other.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
@@ -56,7 +64,7 @@ use faer::Mat;
 /// count balances the two. Measured on the footing in pairs of runs at the same time (the same
 /// pivots and errors in all): level 7 (11,846 dofs) 95 s with 48 against 85 s with 96 (twice),
 /// 96 and 144 within 2 %, 192 slower than 144; level 8 (24,143 dofs) 637 s with 48 against
-/// 613 s with 96. The profile in the module doc was taken with 48.
+/// 613 s with 96. The profile in the module doc was taken with 96.
 pub const REFACTOR_CHANGES: usize = 96;
 
 /// Columns of B^-1 kept for the lexicographic ratio test (updated by every pivot).
