@@ -789,9 +789,10 @@ mod tests {
     /// dof, Phi = e_i and U = 10. K (a Laplacian plus I) is an M-matrix with eigenvalues at least
     /// 1, so K^-1 is entrywise positive with eigenvalues at most 1, M = 10 I - K^-1 is a Z-matrix
     /// with eigenvalues at least 9, hence M^-1 >= 0 without a zero row, and q < 0 makes
-    /// z = -M^-1 q > 0: every condition active. From the cold start Z grows from empty to all n > REFACTOR_CHANGES
-    /// conditions while the reference is the empty set, so its changes reach the threshold and
-    /// the factor is made anew at least once before the dense path's pivots end.
+    /// z = -M^-1 q > 0: every condition active. From the cold start Z grows from empty to all
+    /// n > REFACTOR_CHANGES conditions while the reference is the empty set, so its changes
+    /// reach the threshold and the factor is made anew at least once before the dense path's
+    /// pivots end.
     #[test]
     fn a_path_that_refactors_matches_the_dense_path() {
         use crate::assembly::DofMap;
