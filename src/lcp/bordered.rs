@@ -319,7 +319,11 @@ impl Bordered {
         for s in (0..self.parent.len()).rev() {
             backward(l.supernode(s), &mut x, &mut below);
         }
-        Mat::from_fn(size, 1, |i, _| x[self.inv[i]])
+        let mut out = Mat::zeros(size, 1);
+        for (o, &at) in out.col_as_slice_mut(0).iter_mut().zip(&self.inv) {
+            *o = x[at];
+        }
+        out
     }
 
     /// x with M_ZZ x = r and y = -K^-1 Phi_Z x, after one step of iterative refinement on A_Z. (the tests' check of the solve paths).
@@ -426,11 +430,7 @@ fn backward(node: SupernodeRef<'_, usize, f64>, x: &mut [f64], below: &mut Vec<f
     below.extend(pattern.iter().map(|&r| x[r]));
     for c in (0..w).rev() {
         let col = column(l, c);
-        let inner: f64 = x[start + c + 1..start + w]
-            .iter()
-            .zip(&col[c + 1..w])
-            .map(|(a, b)| a * b)
-            .sum();
+        let inner = dot(&x[start + c + 1..start + w], &col[c + 1..w]);
         x[start + c] = (x[start + c] - inner - dot(&col[w..], below)) / col[c];
     }
 }
@@ -460,6 +460,12 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     }
     acc.iter().sum::<f64>() + tail
 }
+
+/// Rows per block of [`Updated::correct`]'s Schur step: 4 KiB of each column, so that the
+/// blocks of the columns corrected together stay in the first-level cache while the changes'
+/// border solves stream past. On footing level 6, in pairs of runs at the same time, 512 rows
+/// took 18.2 and 15.8 s against 20.5 and 16.4 s with 2,048.
+pub const CORRECTION_ROWS: usize = 512;
 
 /// One change of Z against the factored reference Z0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -731,7 +737,9 @@ impl<'a> Updated<'a> {
     /// x with M_ZZ x = r and y = -K^-1 Phi_Z x for each column of `r` (|Z| x k, over the
     /// current Z): the columns [y; x] (y on the free dofs, then x over the current Z).
     pub fn solve_cols(&self, r: &Mat<f64>) -> Mat<f64> {
-        self.correct(self.reference_solve(r), |c, col| r[(self.at[c], col)])
+        let w = self.reference_solve(r);
+        let cols: Vec<&[f64]> = (0..w.ncols()).map(|col| w.col_as_slice(col)).collect();
+        self.correct(&cols, |c, col| r[(self.at[c], col)])
     }
 
     /// [`Updated::solve_cols`] for one right-hand side `r`, with the fixed one's solve
@@ -741,7 +749,7 @@ impl<'a> Updated<'a> {
     /// If no fixed right-hand side is set.
     pub fn solve_with_fixed(&self, r: &[f64]) -> Mat<f64> {
         let w = self.reference_solve(&Mat::from_fn(r.len(), 1, |i, _| r[i]));
-        self.correct_with_fixed(w, |c| r[self.at[c]])
+        self.correct_with_fixed(w.col_as_slice(0), |c| r[self.at[c]])
     }
 
     /// A0^-1 of the right-hand sides `r` over the current Z, put on the rows of Z0 (0 on the
@@ -784,20 +792,15 @@ impl<'a> Updated<'a> {
     ///
     /// # Panics
     /// If no fixed right-hand side is set.
-    pub fn correct_with_fixed(&self, w: Mat<f64>, r: impl Fn(usize) -> f64) -> Mat<f64> {
+    pub fn correct_with_fixed(&self, w: &[f64], r: impl Fn(usize) -> f64) -> Mat<f64> {
         let (values, fw) = self.fixed.as_ref().expect("a fixed right-hand side");
-        let both = Mat::from_fn(
-            w.nrows(),
-            2,
-            |i, col| {
-                if col == 0 {
-                    w[(i, 0)]
-                } else {
-                    fw[(i, 0)]
-                }
-            },
-        );
-        self.correct(both, |c, col| if col == 0 { r(c) } else { values[c] })
+        self.correct(&[w, fw.col_as_slice(0)], |c, col| {
+            if col == 0 {
+                r(c)
+            } else {
+                values[c]
+            }
+        })
     }
 
     /// [`Updated::solve_cols`] for the fixed right-hand side (over the current Z) of
@@ -807,52 +810,64 @@ impl<'a> Updated<'a> {
     /// If none is set.
     pub fn solve_fixed(&self) -> Mat<f64> {
         let (values, w) = self.fixed.as_ref().expect("a fixed right-hand side");
-        self.correct(w.clone(), |c, _| values[c])
+        self.correct(&[w.col_as_slice(0)], |c, _| values[c])
     }
 
-    /// [y; x] over the current Z from w = A0^-1 b: the Schur complement step of the changes,
-    /// `r(c, col)` the right-hand side of an added condition c.
-    pub fn correct(&self, mut x: Mat<f64>, r: impl Fn(usize, usize) -> f64) -> Mat<f64> {
-        let (n, k) = (self.base.n, x.ncols());
+    /// [y; x] over the current Z from the columns w = A0^-1 b (each over the rows of A0): the
+    /// Schur complement step of the changes, `r(c, col)` the right-hand side of an added
+    /// condition c. The step w - G xi is made block of rows by block of rows
+    /// ([`CORRECTION_ROWS`]), so that each border solve of G is read from memory once for all
+    /// the columns and the columns' blocks stay in the first-level cache.
+    pub fn correct(&self, w: &[&[f64]], r: impl Fn(usize, usize) -> f64) -> Mat<f64> {
+        let (n, k) = (self.base.n, w.len());
         let p = self.changes.len();
         let mut xi = Mat::<f64>::zeros(p, k);
+        let mut x: Vec<Vec<f64>> = w.iter().map(|c| c.to_vec()).collect();
         if p > 0 {
             xi = Mat::from_fn(p, k, |l, col| {
                 let ch = self.changes[l].0;
-                ch.added().map_or(0.0, |j| r(j, col)) - self.border_dot(ch, x.col_as_slice(col))
+                ch.added().map_or(0.0, |j| r(j, col)) - self.border_dot(ch, w[col])
             });
             faer::linalg::solvers::Solve::solve_in_place(&self.schur.partial_piv_lu(), xi.as_mut());
-            // By change, then column: each border solve is read once from memory.
-            for (l, (_, g)) in self.changes.iter().enumerate() {
-                for col in 0..k {
-                    let f = xi[(l, col)];
-                    for (xv, gv) in x.col_as_slice_mut(col).iter_mut().zip(g.col_as_slice(0)) {
-                        *xv -= gv * f;
+            let len = self.base.a.nrows();
+            for start in (0..len).step_by(CORRECTION_ROWS) {
+                let rows = start..(start + CORRECTION_ROWS).min(len);
+                for (l, (_, g)) in self.changes.iter().enumerate() {
+                    let g = &g.col_as_slice(0)[rows.clone()];
+                    for (col, xc) in x.iter_mut().enumerate() {
+                        let f = xi[(l, col)];
+                        for (xv, gv) in xc[rows.clone()].iter_mut().zip(g) {
+                            *xv -= gv * f;
+                        }
                     }
                 }
             }
         }
-        let slot: Vec<(bool, usize)> = self
+        // Each condition of the current Z: its row of A0 (in Z0) or its change (added).
+        let slot: Vec<Result<usize, usize>> = self
             .current
             .iter()
             .map(|&c| match self.pos0[c] {
-                p0 if p0 != usize::MAX => (true, p0),
-                _ => {
-                    let l = self
-                        .changes
-                        .iter()
-                        .position(|(ch, _)| *ch == Change::Added(c));
-                    (false, l.expect("an added condition"))
-                }
+                p0 if p0 != usize::MAX => Ok(n + p0),
+                _ => Err(self
+                    .changes
+                    .iter()
+                    .position(|(ch, _)| *ch == Change::Added(c))
+                    .expect("an added condition")),
             })
             .collect();
-        Mat::from_fn(n + slot.len(), k, |i, col| match i.checked_sub(n) {
-            None => x[(i, col)],
-            Some(a) => match slot[a] {
-                (true, p0) => x[(n + p0, col)],
-                (false, l) => xi[(l, col)],
-            },
-        })
+        let mut out = Mat::<f64>::zeros(n + slot.len(), k);
+        for (col, xc) in x.iter().enumerate() {
+            let oc = out.col_as_slice_mut(col);
+            oc[..n].copy_from_slice(&xc[..n]);
+            for (o, sl) in oc[n..].iter_mut().zip(&slot) {
+                *o = match *sl {
+                    Ok(row) => xc[row],
+                    Err(l) => xi[(l, col)],
+                };
+            }
+        }
+        out
     }
 }
 
@@ -901,9 +916,14 @@ pub(crate) fn chain() -> (Stiffness, Conditions) {
 /// each of five 2 x 2 cells, which touch 20 of the 144 dofs.
 #[cfg(test)]
 pub(crate) fn lattice() -> (Stiffness, Conditions) {
+    lattice_of(12)
+}
+
+/// [`lattice`] with `side` x `side` dofs (at least 12), the same five blocks of conditions.
+#[cfg(test)]
+fn lattice_of(side: usize) -> (Stiffness, Conditions) {
     use crate::assembly::DofMap;
     use crate::point::Point;
-    let side = 12;
     let node = |i: usize, j: usize| i * side + j;
     let mut points = Vec::new();
     for i in 0..side {
@@ -1090,6 +1110,41 @@ mod tests {
         assert_eq!(up.changes(), 0);
         let f = up.solve_fixed();
         assert!(close(&x, &[f[(3, 0)], f[(4, 0)], f[(5, 0)]]), "{x:?} {f:?}");
+    }
+
+    /// On a lattice of 24 x 24 dofs, whose A0 (586 rows) spans two blocks of the Schur step
+    /// ([`CORRECTION_ROWS`]), with two conditions of Z0 removed and two added: both columns of
+    /// [`Updated::solve_with_fixed`] (a right-hand side and the fixed one, corrected together)
+    /// are the solves of a fresh factorization of the same Z.
+    #[test]
+    fn the_schur_step_by_blocks_matches_a_fresh_factorization() {
+        let (stiff, cs) = lattice_of(24);
+        let block_of = cs.block_index();
+        let z0: Vec<usize> = (0..6).collect();
+        let mut up = Updated::new(&stiff, &cs, &block_of, &z0).unwrap();
+        assert!(up.base.a.nrows() > CORRECTION_ROWS);
+        let fixed: Vec<f64> = (0..cs.len()).map(|c| 0.5 + c as f64).collect();
+        up.set_fixed(fixed.clone());
+        up.remove(1);
+        up.add(7);
+        up.remove(4);
+        up.add(9);
+        let z = up.current().to_vec();
+        let r: Vec<f64> = (0..z.len()).map(|i| 1.0 - 0.25 * i as f64).collect();
+        let both = up.solve_with_fixed(&r);
+        let fresh = Bordered::new(&stiff, &cs, &block_of, &z).unwrap();
+        let values: Vec<f64> = z.iter().map(|&c| fixed[c]).collect();
+        for (col, rhs) in [r, values].iter().enumerate() {
+            let (xe, ye) = fresh.solve(rhs);
+            let expected: Vec<f64> = ye.into_iter().chain(xe).collect();
+            let scale = expected.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let err = both
+                .col_as_slice(col)
+                .iter()
+                .zip(&expected)
+                .fold(0.0f64, |a, (g, e)| a.max((g - e).abs()));
+            assert!(err <= 1e-13 * scale, "column {col}: {err:e} of {scale:e}");
+        }
     }
 
     /// On [`lattice`]: the sparse solve of every border column, added or removed, is the full

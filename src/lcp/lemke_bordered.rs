@@ -33,24 +33,29 @@
 //! match the dense one's pivot for pivot (the same counts at levels 3 to 6, the same errors).
 //!
 //! Where the time goes, profiled (perf at 250 Hz, a throwaway driver built as the study is,
-//! with frame pointers added) on footing level 8 (24,143 dofs, 73,450 pivots, 582 s under
-//! perf), with [`REFACTOR_CHANGES`] = 96, in per cent of the 145,399 samples, each counted once
-//! by the first of these that is on its stack: the refactors 8.6; the lexicographic test 6.2
-//! (its rows of B^-1 1.1); the entering columns' border solves 21.8; the removal solves of
-//! conditions of the reference 15.1; the rest of Z's changes (Schur entries, relayout) 2.3; the
-//! Schur corrections 22.4 (`correct_with_fixed` 15.3, `solve_fixed` 7.2; about 6.9 of the 22.4
-//! is copying their columns); the basis solves and products with M (q, d, the final w) 0.4;
-//! the rows of the non-basic conditions (`State::m_row`) 7.5; the first factor 0.5; the rest of
-//! Lemke's loop 8.4 (entries of U 1.3, the pivot's own updates of b and the kept columns 1.8,
-//! building the solves' columns 2.1); everything outside Lemke (screening, feasibility,
-//! assembly) 2.1; stacks that perf could not walk (faer's dense kernels inside the
-//! factorizations, malloc) 4.7. So about 37 per cent of the run is the sparse solves of the
-//! entering and leaving conditions and 31 per cent the refactors and the Schur corrections that
-//! stand in for them, each O(n) per pivot. A build without `target-cpu=native` took 693 s with
-//! every share within 1 point of these. A profile of the same level with 48 gave the refactors
-//! 16.6 and the Schur corrections 12.6 (the entering and removal solves, the lexicographic test
-//! and the rows within 4.2 points of the above): doubling the changes between refactors halved
-//! the one and nearly doubled the other.
+//! with frame pointers added) on footing level 8 (24,143 dofs, 73,450 pivots, 482 s under
+//! perf), with [`REFACTOR_CHANGES`] = 96, in per cent of the 120,452 samples, each counted once
+//! by the first of these that is on its stack: the refactors 9.8; the lexicographic test 6.3
+//! (its rows of B^-1 1.2); the entering columns' border solves 22.0; the removal solves of
+//! conditions of the reference 15.4; the rest of Z's changes (Schur entries, relayout) 2.3; the
+//! Schur corrections 19.7 (`correct_with_fixed` 12.5, `solve_fixed` 7.2, nearly all of it the
+//! step w - G xi itself, copies of columns 0.3); the basis solves and products with M (q, d,
+//! the final w) 0.5; the rows of the non-basic conditions (`State::m_row`) 7.9; the first
+//! factor 0.6; the rest of Lemke's loop 8.2 (entries of U 1.3); everything outside Lemke
+//! (screening, feasibility, assembly) 2.5; stacks that perf could not walk (faer's dense
+//! kernels inside the factorizations, malloc) 5.0. So about 37 per cent of the run is the
+//! sparse solves of the entering and leaving conditions and 30 per cent the refactors and the
+//! Schur corrections that stand in for them, each O(n) per pivot. The fixed right-hand side's
+//! column (`solve_fixed` and the second column of `correct_with_fixed`) is about 13 of the
+//! 19.7. Before the Schur step was made by blocks of rows ([`Updated::correct`]), the same
+//! profile (582 s under perf) gave the corrections 22.4, 6.9 of it copying their columns, and
+//! every other share within 1.2 points of the above; the two binaries run at the same time took
+//! 569 s before and 504 s after, with the same pivots in every increment. The level's factor
+//! and the changes' border solves do not fit the 32 MiB last-level cache together (on level 7,
+//! the factor of A_Z at collapse is 984,000 entries, 7.9 MB, and 96 border solves of its
+//! 18,400 rows 14 MB; level 8 has twice the dofs), so its solves and corrections run at
+//! the speed of memory: from level 7 to 8 the time per pivot grew 3.3 times for 2.0 times the
+//! dofs.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
@@ -64,7 +69,9 @@ use faer::Mat;
 /// count balances the two. Measured on the footing in pairs of runs at the same time (the same
 /// pivots and errors in all): level 7 (11,846 dofs) 95 s with 48 against 85 s with 96 (twice),
 /// 96 and 144 within 2 %, 192 slower than 144; level 8 (24,143 dofs) 637 s with 48 against
-/// 613 s with 96. The profile in the module doc was taken with 96.
+/// 613 s with 96. With the Schur step made by blocks of rows ([`Updated::correct`]) 96 stayed
+/// the faster on level 7: 81.3 s against 90.1 s with 144. The profile in the module doc was
+/// taken with 96.
 pub const REFACTOR_CHANGES: usize = 96;
 
 /// Columns of B^-1 kept for the lexicographic ratio test (updated by every pivot).
@@ -273,10 +280,11 @@ impl State<'_> {
         let cj = self.s.incl[e - m];
         let g = self.upd.border_solve(cj);
         let sol = if self.z0_row == NONE {
-            self.upd.correct(g.clone(), |c, _| self.upd.u(c, cj))
+            self.upd
+                .correct(&[g.col_as_slice(0)], |c, _| self.upd.u(c, cj))
         } else {
             self.upd
-                .correct_with_fixed(g.clone(), |c| self.upd.u(c, cj))
+                .correct_with_fixed(g.col_as_slice(0), |c| self.upd.u(c, cj))
         };
         // a_i + (M s)_i with a = -M_j: -U_ij + U_iZ s + Phi_i^T y, y = K^-1 (Phi_j - Phi_Z s).
         let col = self.assemble(sol, |i, s, y| {
@@ -373,9 +381,10 @@ impl State<'_> {
         // sigma_k = M_ZZ^-1 M_Zk.
         let sigma = |k: usize| {
             let ck = self.s.incl[k];
+            let g = self.upd.border_solve(ck);
             let sol = self
                 .upd
-                .correct(self.upd.border_solve(ck), |c, _| self.upd.u(c, ck));
+                .correct(&[g.col_as_slice(0)], |c, _| self.upd.u(c, ck));
             sol.col_as_slice(0)[n..].to_vec()
         };
         let v = self.basis[r];
