@@ -50,12 +50,11 @@
 //! 19.7. Before the Schur step was made by blocks of rows ([`Updated::correct`]), the same
 //! profile (582 s under perf) gave the corrections 22.4, 6.9 of it copying their columns, and
 //! every other share within 1.2 points of the above; the two binaries run at the same time took
-//! 569 s before and 504 s after, with the same pivots in every increment. The level's factor
-//! and the changes' border solves do not fit the 32 MiB last-level cache together (on level 7,
-//! the factor of A_Z at collapse is 984,000 entries, 7.9 MB, and 96 border solves of its
-//! 18,400 rows 14 MB; level 8 has twice the dofs), so its solves and corrections run at
-//! the speed of memory: from level 7 to 8 the time per pivot grew 3.3 times for 2.0 times the
-//! dofs.
+//! 569 s before and 504 s after, with the same pivots in every increment. On level 8 the
+//! factor of A_Z in the last increments (about 2.27 million entries, 18.1 MB) and 96 border
+//! solves of its 35,500 rows (27 MB) do not fit the 32 MiB last-level cache together, where
+//! level 7's do (984,000 entries, 7.9 MB, and 14 MB for 18,400 rows): which we take to be why
+//! the time per pivot grew 3.3 times from level 7 to 8 (the study) for 2.0 times the dofs.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
