@@ -54,7 +54,8 @@
 //! factor of A_Z in the last increments (about 2.27 million entries, 18.1 MB) and 96 border
 //! solves of its 35,500 rows (27 MB) do not fit the 32 MiB last-level cache together, where
 //! level 7's do (984,000 entries, 7.9 MB, and 14 MB for 18,400 rows): which we take to be why
-//! the time per pivot grew 3.3 times from level 7 to 8 (the study) for 2.0 times the dofs.
+//! the time per pivot grew 2.7 times from level 7 to 8 in the committed study (3.3 times in the
+//! one before, on the code before the blocked Schur step) for 2.0 times the dofs.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
