@@ -10,9 +10,10 @@
 //! measured on the same model.
 //!
 //! Outputs: `reports/perf/` (`work_precision.csv`, `physical_limit.csv`, `skipped.csv`,
-//! `screening.csv`, two PNG figures, `README.md`); `--quick` writes the same to
+//! `screening.csv`, `path_events.csv` ([`path`]), two PNG figures, `README.md`); `--quick` writes the same to
 //! `reports/perf-quick/` (gitignored) so a smoke run never overwrites the committed study.
 
+pub mod path;
 pub mod runs;
 
 use crate::report::figure::{draw_png, Figure, Series, SeriesStyle};
@@ -69,6 +70,16 @@ fn levels(study: Study, quick: bool) -> Vec<f64> {
         (Study::Hertz, false) => vec![0.25, 0.35, 0.5, 0.71, 1.0, 1.41, 2.0, 2.83],
         (Study::Footing, true) => vec![0.25, 0.35],
         (Study::Hertz, true) => vec![0.15, 0.25],
+    }
+}
+
+/// Footing levels of the load-path measurement ([`path`], every increment split into each of
+/// [`path::SUBDIVISIONS`]): 16 sub-increments on level 5 (3,041 dofs) take about 22 s.
+fn path_levels(quick: bool) -> std::ops::Range<usize> {
+    if quick {
+        0..2
+    } else {
+        3..6
     }
 }
 
@@ -221,7 +232,8 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
     let total: u64 = studies
         .iter()
         .map(|&s| (levels(s, quick).len() * (variants.len() + 1)) as u64)
-        .sum();
+        .sum::<u64>()
+        + (path_levels(quick).len() * path::SUBDIVISIONS.len()) as u64;
     let pg = Progress::new(total);
     let t_study = Instant::now();
     let (mut rows, mut skips, mut limits) = (Vec::new(), Vec::new(), Vec::new());
@@ -360,11 +372,26 @@ pub fn run(reports: &Path, quick: bool) -> Result<(), String> {
             pg.tick("physical limit");
         }
     }
+    let footing = reference.join(Study::Footing.id()).join("scene.toml");
+    let base = Scene::read(&footing).map_err(|e| e.to_string())?;
+    let mut paths = Vec::new();
+    for level in path_levels(quick) {
+        let scene = runs::level_scene(&base, Study::Footing, levels(Study::Footing, quick)[level]);
+        for n in path::SUBDIVISIONS {
+            let r = path::measure(&scene, &footing, level, n)?;
+            pg.line(&format!(
+                "path events level {level} ({} dofs), {n} sub-increments: {} pivots, {} changes, {:.1} s",
+                r.dofs, r.pivots, r.changes, r.wall
+            ));
+            paths.push(r);
+            pg.tick("path events");
+        }
+    }
     pg.finish();
     let checks = condition_checks(&reference)?;
     let elapsed = t_study.elapsed().as_secs_f64();
     write_all(
-        &out, &rows, &skips, &limits, &kinds, &checks, elapsed, quick,
+        &out, &rows, &skips, &limits, &paths, &kinds, &checks, elapsed, quick,
     )?;
     eprintln!("bench: wrote {} ({elapsed:.0} s)", out.display());
     Ok(())
@@ -430,6 +457,7 @@ fn write_all(
     rows: &[Row],
     skips: &[Skip],
     limits: &[LimitRow],
+    paths: &[path::PathRow],
     kinds: &[(Study, usize, usize)],
     checks: &[ConditionCheck],
     elapsed: f64,
@@ -515,6 +543,7 @@ fn write_all(
         lc.push('\n');
     }
     write_atomic(&out.join("physical_limit.csv"), lc.as_bytes()).map_err(io)?;
+    write_atomic(&out.join("path_events.csv"), path::csv(paths).as_bytes()).map_err(io)?;
 
     // Screening on the finest level fast completed, per increment.
     let mut sc = String::from(
@@ -933,6 +962,7 @@ fn write_all(
         }
         let _ = writeln!(md);
     }
+    md.push_str(&path::section(paths));
     let _ = writeln!(md, "\n## What a scene does not need\n");
     let _ = writeln!(md, "Conditions a model can emit (yield = planes of continuum points with a plastic law, contact = contact points' conditions and exact contacts) against what every increment's `StepRecord.conditions` reported (`fast` run):\n");
     let _ = writeln!(md, "| scene | yield conditions possible | contact conditions possible | emitted (first increment) | emitted (max) | pivots | every increment = possible |\n|---|---|---|---|---|---|---|");
@@ -1015,7 +1045,8 @@ fn write_all(
            collapse on every footing level of the T10 mesh, graded toward the footing edge, and \
            never reached the footing's 0.5 % error.\n\
          - {reach} every increment's Lemke path has about as many pivots as the plastic zone \
-           has active planes. With the dense inverse each pivot costs O(m s) (m conditions in \
+           has active planes, and about as many as the time-resolved loading has changes of its \
+           active set (`path_events.csv`, above). With the dense inverse each pivot costs O(m s) (m conditions in \
            the LCP, s basic multipliers, both growing with the plastic zone); with the bordered \
            sparse basis, which the footing's larger LCPs use, it costs about one sparse solve \
            with K bordered by the s basic conditions (its tied ratio tests a few more), so \

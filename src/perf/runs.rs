@@ -209,7 +209,7 @@ fn penalty_half_width(an: &Analysis) -> f64 {
 }
 
 /// One increment with the variant's solver: why it failed, if it did.
-fn increment(an: &mut Analysis, to: f64, solver: &Solver) -> Option<String> {
+pub(super) fn increment(an: &mut Analysis, to: f64, solver: &Solver) -> Option<String> {
     match solver {
         Solver::Lcp(settings) => {
             let rec = an.step(to, settings);
