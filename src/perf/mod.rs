@@ -182,16 +182,43 @@ pub fn loglog_slope(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
-/// The log-log slopes of y against x over all points and over the finest three (NaN with
-/// fewer).
-fn slopes_all_and_finest(x: &[f64], y: &[f64]) -> (f64, f64) {
-    let k = x.len();
-    let fine = if k >= 3 {
-        loglog_slope(&x[k - 3..], &y[k - 3..])
-    } else {
-        f64::NAN
-    };
-    (loglog_slope(x, y), fine)
+/// Log-log slopes of wall time against dofs: over all the levels fitted and over the finest
+/// three (NaN with fewer), with the dofs they span.
+#[derive(Debug, Clone, Copy)]
+struct Fit {
+    all: f64,
+    fine: f64,
+    /// Dofs of the first level, of the first of the finest three, and of the last.
+    dofs: [f64; 3],
+}
+
+impl Fit {
+    fn of(x: &[f64], y: &[f64]) -> Fit {
+        let k = x.len();
+        let fine = if k >= 3 {
+            loglog_slope(&x[k - 3..], &y[k - 3..])
+        } else {
+            f64::NAN
+        };
+        let at = |i: usize| x.get(i).copied().unwrap_or(f64::NAN);
+        Fit {
+            all: loglog_slope(x, y),
+            fine,
+            dofs: [at(0), at(k.saturating_sub(3)), at(k.saturating_sub(1))],
+        }
+    }
+
+    /// "S over `levels` (A to C dofs), F over the finest three (B to C)", without the second
+    /// part when there are fewer than three levels.
+    fn describe(&self, levels: &str) -> String {
+        let [a, b, c] = self.dofs;
+        let fine = if self.fine.is_finite() {
+            format!(", {:.2} over the finest three ({b} to {c})", self.fine)
+        } else {
+            String::new()
+        };
+        format!("{:.2} over {levels} ({a} to {c} dofs){fine}", self.all)
+    }
 }
 
 /// The largest least-squares log-log slope that a ratio y / y_ref between 1 and `c` can have
@@ -622,10 +649,10 @@ fn write_all(
             });
             let d: Vec<f64> = sel.iter().map(|r| r.result.dofs as f64).collect();
             let t: Vec<f64> = sel.iter().map(|r| r.result.wall).collect();
-            let (slope, slope_fine) = slopes_all_and_finest(&d, &t);
-            slopes.push((st, v, slope, slope_fine));
+            let fit = Fit::of(&d, &t);
+            slopes.push((st, v, fit));
             f2.series.push(Series {
-                label: format!("{label}: slope {slope:.2}"),
+                label: format!("{label}: slope {:.2}", fit.all),
                 points: d.into_iter().zip(t).collect(),
                 style: SeriesStyle::LineMarkers,
             });
@@ -637,10 +664,10 @@ fn write_all(
         let d: Vec<f64> = sel.iter().map(|l| l.dofs as f64).collect();
         let t: Vec<f64> = sel.iter().map(|l| l.limit.total()).collect();
         if !sel.is_empty() {
-            let (slope, fine) = slopes_all_and_finest(&d, &t);
-            limit_slopes.push((st, slope, fine, ratio_slope_bound(&d, LIMIT_FACTOR_TARGET)));
+            let fit = Fit::of(&d, &t);
+            limit_slopes.push((st, fit, ratio_slope_bound(&d, LIMIT_FACTOR_TARGET)));
             f2.series.push(Series {
-                label: format!("{} physical limit: slope {slope:.2}", st.id()),
+                label: format!("{} physical limit: slope {:.2}", st.id(), fit.all),
                 points: d.into_iter().zip(t).collect(),
                 style: SeriesStyle::Dashed,
             });
@@ -901,24 +928,24 @@ fn write_all(
                 );
             }
         }
-        for &(s2, v, slope, fine) in &slopes {
-            if s2 == st && slope.is_finite() {
+        for &(s2, v, fit) in &slopes {
+            if s2 == st && fit.all.is_finite() {
                 let _ = writeln!(
                     md,
-                    "- {} `{}`: log-log slope of wall time against dofs {:.2} over all its levels ({:.2} over its finest three).",
+                    "- {} `{}`: log-log slope of wall time against dofs {}.",
                     st.id(),
                     v.name(),
-                    slope,
-                    fine
+                    fit.describe("the levels it completed")
                 );
             }
         }
-        for &(s2, slope, fine, _) in &limit_slopes {
-            if s2 == st && slope.is_finite() {
+        for &(s2, fit, _) in &limit_slopes {
+            if s2 == st && fit.all.is_finite() {
                 let _ = writeln!(
                     md,
-                    "- {}: the physical limit's log-log slope against dofs {slope:.2} over all levels ({fine:.2} over the finest three).",
+                    "- {}: the physical limit's log-log slope against dofs {}.",
                     st.id(),
+                    fit.describe("all levels")
                 );
             }
         }
@@ -964,7 +991,7 @@ fn write_all(
     }
     md.push_str(&path::section(paths));
     let _ = writeln!(md, "\n## What a scene does not need\n");
-    let _ = writeln!(md, "Conditions a model can emit (yield = planes of continuum points with a plastic law, contact = contact points' conditions and exact contacts) against what every increment's `StepRecord.conditions` reported (`fast` run):\n");
+    let _ = writeln!(md, "Conditions a model can emit (yield = planes of continuum points with a plastic law, contact = contact points' conditions and exact contacts) against what every increment's `StepRecord.conditions` reported (`fast` runs: the footing and Hertz at the study's x0.5 level, `lame-cylinder` on its scene mesh):\n");
     let _ = writeln!(md, "| scene | yield conditions possible | contact conditions possible | emitted (first increment) | emitted (max) | pivots | every increment = possible |\n|---|---|---|---|---|---|---|");
     for c in checks {
         let _ = writeln!(
@@ -1067,33 +1094,24 @@ fn write_all(
 /// Whether the issue's slope target ([`SLOPE_TARGET`]) and its target of at most
 /// [`LIMIT_FACTOR_TARGET`] times the physical limit can both hold on the footing's levels: the
 /// limit itself, (k + 1) solves per increment for k active conditions (about proportional to the
-/// dofs), grows faster. `limits`: per study the limit's slope over all levels and the finest
-/// three, and [`ratio_slope_bound`] of its levels for [`LIMIT_FACTOR_TARGET`].
-fn slope_target(
-    limits: &[(Study, f64, f64, f64)],
-    variants: &[(Study, Variant, f64, f64)],
-) -> String {
-    let Some(&(_, limit, limit_fine, gap)) = limits.iter().find(|l| l.0 == Study::Footing) else {
+/// dofs), grows faster. `limits`: per study the limit's slopes and [`ratio_slope_bound`] of its
+/// levels for [`LIMIT_FACTOR_TARGET`]; `variants`: each variant's slopes over its completed
+/// levels.
+fn slope_target(limits: &[(Study, Fit, f64)], variants: &[(Study, Variant, Fit)]) -> String {
+    let Some(&(_, limit, gap)) = limits.iter().find(|l| l.0 == Study::Footing) else {
         return "The physical limit of the footing was not measured.".to_string();
-    };
-    let fine = |s: f64| {
-        if s.is_finite() {
-            format!(", {s:.2} over the finest three")
-        } else {
-            String::new()
-        }
     };
     let newton = variants
         .iter()
         .find(|v| v.0 == Study::Footing && v.1 == Variant::Newton)
         .map_or(String::new(), |v| {
             format!(
-                " (`newton`, which factors a sparse tangent per iteration instead: {:.2}{})",
-                v.2,
-                fine(v.3)
+                " (`newton`, which factors a sparse tangent per iteration instead: {}, not the \
+                 same levels)",
+                v.2.describe("the levels it completed")
             )
         });
-    let bound = limit - gap;
+    let bound = limit.all - gap;
     let verdict = if bound > SLOPE_TARGET {
         format!(
             ": the targets \"within {LIMIT_FACTOR_TARGET}x of the limit\" and \"slope at most \
@@ -1103,15 +1121,17 @@ fn slope_target(
         format!(", which does not exclude a slope of {SLOPE_TARGET} on these levels")
     };
     format!(
-        "The physical limit of the footing grows with slope {limit:.2} over all levels{}: its \
-         k + 1 solves per increment grow with the active conditions k, about proportional to the \
-         dofs, times the cost of one solve, which grows with the dofs too. A variant between 1 \
-         and {LIMIT_FACTOR_TARGET} times the limit on each of these levels has a least-squares \
+        "The physical limit of the footing grows with slope {}: its k + 1 solves per increment \
+         grow with the active conditions k, about proportional to the dofs, times the cost of \
+         one solve, which grows with the dofs too. A variant between 1 and \
+         {LIMIT_FACTOR_TARGET} times the limit on each of these levels has a least-squares \
          slope over them within {gap:.2} of the limit's (the steepest ratio that stays in that \
-         band at these dofs), so at least {bound:.2}{verdict}. A variant that forms a column \
-         of M for every active condition costs at least the limit's solves; only a method that \
-         never forms M can grow more slowly{newton}.",
-        fine(limit_fine)
+         band at these dofs), so at least {bound:.2}{verdict}. Every Lemke variant pays at \
+         least one solve with K, or with K bordered by the basic conditions, per pivot, and its \
+         pivots grow with the active conditions as the load path's own changes do \
+         (`path_events.csv`); only a method whose work does not scale with the active set times \
+         a solve can grow more slowly{newton}.",
+        limit.describe("all levels")
     )
 }
 
@@ -1334,14 +1354,36 @@ mod tests {
     }
 
     /// The verdict on the two targets follows the bound: excluded when the limit's slope less the
-    /// band's steepest ratio is above the slope target, not excluded otherwise.
+    /// band's steepest ratio is above the slope target, not excluded otherwise; each slope names
+    /// the dofs it spans.
     #[test]
     fn slope_target_says_whether_the_targets_exclude_each_other() {
-        let newton = [(Study::Footing, Variant::Newton, 1.88, 1.37)];
-        let steep = slope_target(&[(Study::Footing, 2.12, 1.97, 0.31)], &newton);
+        let fit = |all, fine, dofs| Fit { all, fine, dofs };
+        let newton = [(
+            Study::Footing,
+            Variant::Newton,
+            fit(1.88, 1.37, [100.0, 400.0, 1600.0]),
+        )];
+        let limit = fit(2.12, 1.97, [100.0, 800.0, 3200.0]);
+        let steep = slope_target(&[(Study::Footing, limit, 0.31)], &newton);
         assert!(steep.contains("so at least 1.81: the targets"), "{steep}");
-        assert!(steep.contains("cannot both be met") && steep.contains("1.88, 1.37 over"));
-        let flat = slope_target(&[(Study::Footing, 1.8, f64::NAN, 1.0)], &[]);
+        assert!(steep.contains("cannot both be met"), "{steep}");
+        assert!(
+            steep.contains("with slope 2.12 over all levels (100 to 3200 dofs), 1.97 over the finest three (800 to 3200)"),
+            "{steep}"
+        );
+        assert!(
+            steep.contains("1.88 over the levels it completed (100 to 1600 dofs), 1.37 over"),
+            "{steep}"
+        );
+        let flat = slope_target(
+            &[(
+                Study::Footing,
+                fit(1.8, f64::NAN, [100.0, 100.0, 200.0]),
+                1.0,
+            )],
+            &[],
+        );
         assert!(
             flat.contains("so at least 0.80, which does not exclude"),
             "{flat}"
