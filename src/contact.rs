@@ -12,6 +12,10 @@ use crate::assembly::Conditions;
 use crate::point::{Law, Origin, Point};
 use nalgebra::{DMatrix, DVector};
 
+/// Relative tolerance of the Coulomb limit |P_t| = mu |P_n| at which a contact counts as
+/// sliding (the VTU `status` and the rock benchmark's sliding count).
+pub const SLIP_TOLERANCE: f64 = 1e-9;
+
 /// What body 2 of a contact is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Counterpart {

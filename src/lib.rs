@@ -4,7 +4,9 @@
 //! around a solver in which plasticity (piecewise-linear yield surfaces) and frictional contact
 //! are complementarity conditions: each load increment is one linear complementarity problem,
 //! reduced by the Schur complement and solved by Lemke's algorithm, with no Newton iterations
-//! (the paper in `shared/paper/`, eq. 42-62).
+//! (the seed paper, *On the mathematical modeling for elastoplastic contact problem and its
+//! solution by quadratic programming*, Elsevier Science, 2001, eq. 42-62; "the paper" in the
+//! docs).
 //!
 //! The flow: scene -> [`mesh::Mesh`] + materials + contacts + loads -> [`model::Model`] ->
 //! for each increment: points emit conditions ([`point`], [`contact`]) -> [`assembly`] (K once,

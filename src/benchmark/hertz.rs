@@ -211,17 +211,21 @@ fn penalty_run(
     Ok((rec, all, an.history.clone(), mesh, -load_y))
 }
 
+/// The exact-contact run ([`exact_run`]).
+pub(crate) struct ExactRun {
+    /// Per load factor, the contact nodes (the axis node first) and the axis node's reaction.
+    pub loads: Vec<(Vec<Node>, f64)>,
+    /// Its increments' records.
+    pub history: Vec<StepRecord>,
+}
+
 /// The exact-contact (Signorini) solution at every scheduled load factor. The contact node on
 /// the axis (x = 0) is in contact at every load with a compressive force, so there the Signorini
 /// condition is gap = 0 (it starts at zero clearance): its exact contact is replaced by the
 /// support u_y = 0, which removes the rigid mode, and its force is the support's reaction. The
 /// run checks afterwards that this reaction is compressive (lambda >= 0): then the state satisfies
-/// every Signorini condition, and it is the unique solution. Returns, per factor, the contact
-/// nodes (the axis node first) and the axis node's reaction.
-pub(crate) fn exact_run(
-    scene: &Scene,
-    path: &Path,
-) -> Result<Vec<(Vec<Node>, f64)>, BenchmarkError> {
+/// every Signorini condition, and it is the unique solution.
+pub(crate) fn exact_run(scene: &Scene, path: &Path) -> Result<ExactRun, BenchmarkError> {
     let mut sc = scene.clone();
     for c in &mut sc.contact {
         c.exact = true;
@@ -262,7 +266,10 @@ pub(crate) fn exact_run(
         }
         res.push((nodes, reaction));
     }
-    Ok(res)
+    Ok(ExactRun {
+        loads: res,
+        history: an.history,
+    })
 }
 
 /// Runs the benchmark: the main penalty run at both loads, the refinement series, the penalty
@@ -314,7 +321,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             (rc.uncorrected / applied - 1.0).abs()
         ));
     }
-    out.history = history;
+    out.main_run("penalty contact, the scene's mesh", history);
     out.notes.insert(
         0,
         format!(
@@ -351,24 +358,44 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             "p0_epcontact_error_pct",
         ],
     );
+    let mut rows = Vec::new();
     for (k, &p) in loads.iter().enumerate() {
         let p0h = 2.0 * p / (PI * hertz[k]);
+        let cm = |b: f64| b * 100.0;
+        let pct = |b: f64| 100.0 * (b / hertz[k] - 1.0);
+        let (ph, pf) = (paper_hertz.get(k).copied(), paper_fe.get(k).copied());
+        let ours = rec[k].b;
+        if let (Some(ph), Some(pf)) = (ph, pf) {
+            rows.push(format!(
+                "P = {p} N/m: Hertz b = {:.5} cm (the paper's Hertz value {:.4} cm), the paper's FE \
+                 {:.2} cm ({:+.1} %), ours {:.5} cm ({:+.3} %)",
+                cm(hertz[k]),
+                cm(ph),
+                cm(pf),
+                pct(pf),
+                cm(ours),
+                pct(ours)
+            ));
+        }
         t1.push(&[
             p,
-            hertz[k] * 100.0,
-            paper_hertz.get(k).map_or(f64::NAN, |v| v * 100.0),
-            paper_fe.get(k).map_or(f64::NAN, |v| v * 100.0),
-            paper_fe
-                .get(k)
-                .map_or(f64::NAN, |v| 100.0 * (v / hertz[k] - 1.0)),
-            rec[k].b * 100.0,
-            100.0 * (rec[k].b / hertz[k] - 1.0),
+            cm(hertz[k]),
+            ph.map_or(f64::NAN, cm),
+            pf.map_or(f64::NAN, cm),
+            pf.map_or(f64::NAN, pct),
+            cm(ours),
+            pct(ours),
             p0h,
             rec[k].p0,
             100.0 * (rec[k].p0 / p0h - 1.0),
         ]);
     }
     out.tables.push(t1);
+    out.notes.push(format!(
+        "Table 1 of the paper against this run (`table1.csv`; the paper gives b to two or three \
+         digits): {}.",
+        rows.join("; ")
+    ));
 
     // Fig. 5: contact pressure against x with the Hertz ellipse.
     let mut pt = Table::new(
@@ -434,7 +461,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
     let (mut hs, mut e1, mut e2) = (Vec::new(), Vec::new(), Vec::new());
     for &s in &prm.refinement {
         let sc = super::refined(scene, s);
-        let (rc, nd, _, m, _) = penalty_run(&sc, path)?;
+        let (rc, nd, hist, m, _) = penalty_run(&sc, path)?;
+        out.run(format!("penalty contact, cells x {s}"), &hist);
         let hh = contact_spacing(&nd[0]);
         let err: Vec<f64> = rc
             .iter()
@@ -490,7 +518,9 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
 
     // Exact contact at both loads.
     let mut exact = Vec::new();
-    for (k, (nd, reaction)) in exact_run(scene, path)?.into_iter().enumerate() {
+    let exact_contact = exact_run(scene, path)?;
+    out.run("exact (Signorini) contact", &exact_contact.history);
+    for (k, (nd, reaction)) in exact_contact.loads.into_iter().enumerate() {
         let rc = recover(&nd);
         out.quantity(&format!("half_width_exact_{}", name(loads[k])), rc.b, "m");
         out.quantity(
@@ -531,7 +561,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         for c in &mut sc.contact {
             c.normal_stiffness = en;
         }
-        let (rc, _, _, _, _) = penalty_run(&sc, path)?;
+        let (rc, _, hist, _, _) = penalty_run(&sc, path)?;
+        out.run(format!("penalty contact, E_n = {en:e} Pa/m"), &hist);
         pen.push(&[
             en,
             en * hertz[0] / estar,

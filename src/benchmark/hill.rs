@@ -14,7 +14,7 @@ use crate::point::Origin;
 use crate::report::figure::{Figure, MeshPlot, Series, SeriesStyle};
 use crate::run::solve;
 use crate::scene::{MeshSpec, Scene};
-use crate::stepping::{Analysis, SolverSettings};
+use crate::stepping::{Analysis, SolverSettings, StepRecord};
 use serde::Deserialize;
 use std::path::Path;
 
@@ -30,7 +30,8 @@ struct Params {
     radius_checks: Vec<f64>,
     /// Step of the push beyond the schedule (in p / k).
     push_step: f64,
-    /// Bisection stops when the bracket is narrower than this (in p / k).
+    /// Bisection stops when the next step would be at most this (in p / k): the last failed
+    /// step is at most twice it.
     bracket: f64,
 }
 
@@ -96,8 +97,9 @@ pub fn plastic_radius(an: &Analysis) -> f64 {
 }
 
 /// Pushes the load on by `push_step` until an increment has no solution, halving the step on
-/// each failure (the failed increment leaves the state unchanged) until it is below `bracket`.
-/// Returns the last failed step and its status; `each` sees every solved increment.
+/// each failure (the failed increment leaves the state unchanged) until it is at most
+/// `bracket`. Returns that halved step, half the last failed one (so the failed step is between
+/// `bracket` and twice it), and the failure's status; `each` sees every solved increment.
 fn push_to_collapse(
     an: &mut Analysis,
     prm: &Params,
@@ -120,14 +122,14 @@ fn push_to_collapse(
 }
 
 /// The discrete collapse pressure (in units of k) on a uniform-ratio annulus of the given cells,
-/// loaded along the scene's schedule and then pushed to collapse.
+/// loaded along the scene's schedule and then pushed to collapse, with the run's records.
 fn collapse_on_mesh(
     scene: &Scene,
     path: &Path,
     prm: &Params,
     radial: usize,
     angular: usize,
-) -> Result<f64, BenchmarkError> {
+) -> Result<(f64, Vec<StepRecord>), BenchmarkError> {
     let mut s = scene.clone();
     if let MeshSpec::Annulus { radius, angle, .. } = &mut s.mesh {
         for seg in radius.segments.iter_mut() {
@@ -149,7 +151,7 @@ fn collapse_on_mesh(
         }
     }
     push_to_collapse(&mut an, prm, &mut |_, _| {});
-    Ok(an.factor)
+    Ok((an.factor, an.history))
 }
 
 /// Runs the scene, the push to collapse, and the bisection of the collapse pressure.
@@ -245,7 +247,10 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
          points, l = 0 contacts) is {}.",
         an.model.points.iter().filter(|p| p.law.is_some()).count() + 2
     ));
-    out.history = an.history.clone();
+    out.main_run(
+        "the scene's mesh, to the collapse (failed pushes dropped)",
+        an.history.clone(),
+    );
 
     // Convergence of the collapse pressure under refinement (coarser meshes than the scene's,
     // which is the finest level); its floor is the inscribed polygon's own loss.
@@ -266,7 +271,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         ],
     );
     for (cr, ct) in [(nr / 4, nt / 4), (nr / 2, nt / 2)] {
-        let pc = collapse_on_mesh(scene, path, &prm, cr.max(1), ct.max(1))?;
+        let (pc, hist) = collapse_on_mesh(scene, path, &prm, cr.max(1), ct.max(1))?;
+        out.run(
+            format!("{cr} x {ct} cells, to the collapse (failed pushes dropped)"),
+            &hist,
+        );
         conv.push(&[
             cr as f64,
             1.0 / cr as f64,

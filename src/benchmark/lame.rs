@@ -122,7 +122,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         l2_error(&s.mesh, &s.analysis.u, &|x| exact.u(x)),
         "1",
     );
-    out.history = s.analysis.history.clone();
+    out.main_run("the scene's mesh", s.analysis.history.clone());
 
     let mut table = Table::new("convergence", &["pattern", "h_over_a", "dofs", "l2_error"]);
     let mut chart = Figure {
@@ -153,6 +153,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
             let r = solve_all(&sc, path)?;
             let h = 1.0 / n as f64;
             let e = l2_error(&r.mesh, &r.analysis.u, &|x| exact.u(x));
+            out.run(format!("{label}, {n} cells per side"), &r.analysis.history);
             table.push(&[code as f64, h, r.analysis.stiffness.map.nfree as f64, e]);
             hs.push(h);
             es.push(e);

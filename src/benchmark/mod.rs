@@ -99,6 +99,80 @@ pub struct FigureOut {
     pub plot: Plot,
 }
 
+/// The certificate of one run of a benchmark (an analysis through its load schedule), summed
+/// over its increments from their [`StepRecord`]s.
+#[derive(Debug, Clone)]
+pub struct RunCertificate {
+    /// What the run is (e.g. "phi = 20, inscribed, psi = 1, validation mesh").
+    pub label: String,
+    /// Increments solved, a failed last one included.
+    pub increments: usize,
+    /// LCPs solved: screening passes over all increments.
+    pub lcps: usize,
+    /// Increments that are not solved and certified ([`StepRecord::ok`]).
+    pub uncertified: usize,
+    /// How the last increment ended when it is one of them (a run stopped at a ray, say).
+    pub last_failed: Option<String>,
+    /// Most pivots in one increment.
+    pub max_pivots: usize,
+    /// Over the certified increments: worst relative equilibrium residual, worst
+    /// complementarity residual, smallest scaled condition value.
+    pub worst: [f64; 3],
+    /// LCPs that started on the bordered basis, and the fallbacks from it to the dense path.
+    pub bordered: usize,
+    /// See `bordered`.
+    pub fallbacks: usize,
+}
+
+impl RunCertificate {
+    /// The certificate of the run whose increments' records are `history`.
+    pub fn of(label: impl Into<String>, history: &[StepRecord]) -> Self {
+        let ok: Vec<&StepRecord> = history.iter().filter(|r| r.ok()).collect();
+        let last_failed = history
+            .last()
+            .filter(|r| !r.ok())
+            .map(|r| format!("{:?}", r.status));
+        RunCertificate {
+            label: label.into(),
+            increments: history.len(),
+            lcps: history.iter().map(|r| r.passes).sum(),
+            uncertified: history.len() - ok.len(),
+            last_failed,
+            max_pivots: history.iter().map(|r| r.pivots).max().unwrap_or(0),
+            worst: [
+                ok.iter().map(|r| r.equilibrium).fold(0.0, f64::max),
+                ok.iter().map(|r| r.complementarity).fold(0.0, f64::max),
+                ok.iter()
+                    .map(|r| r.feasibility)
+                    .fold(f64::INFINITY, f64::min),
+            ],
+            bordered: history.iter().map(|r| r.bordered_passes).sum(),
+            fallbacks: history.iter().map(|r| r.fallbacks.len()).sum(),
+        }
+    }
+
+    /// "all", or which increments are not certified: failed attempts that later, smaller steps
+    /// replaced (increment cutting, a bisection), and a failed last increment.
+    pub fn certified(&self) -> String {
+        let retried = self.uncertified - usize::from(self.last_failed.is_some());
+        let mut parts = Vec::new();
+        if retried > 0 {
+            let s = if retried == 1 { "" } else { "s" };
+            parts.push(format!(
+                "{retried} failed attempt{s} retried in smaller steps"
+            ));
+        }
+        if let Some(end) = &self.last_failed {
+            parts.push(format!("the last ended as {end}"));
+        }
+        if parts.is_empty() {
+            "all".to_string()
+        } else {
+            format!("all others; {}", parts.join("; "))
+        }
+    }
+}
+
 /// Everything a benchmark produces.
 #[derive(Debug, Clone, Default)]
 pub struct Outcome {
@@ -106,6 +180,8 @@ pub struct Outcome {
     pub quantities: Vec<Quantity>,
     /// Step records of the main run.
     pub history: Vec<StepRecord>,
+    /// The certificate of every LCP run of the benchmark, the main one included.
+    pub runs: Vec<RunCertificate>,
     /// Tables of the report.
     pub tables: Vec<Table>,
     /// Figures of the report.
@@ -115,6 +191,17 @@ pub struct Outcome {
 }
 
 impl Outcome {
+    /// Keeps `history` as the main run's and records its certificate.
+    pub fn main_run(&mut self, label: impl Into<String>, history: Vec<StepRecord>) {
+        self.run(label, &history);
+        self.history = history;
+    }
+
+    /// Records the certificate of a run ([`RunCertificate::of`]).
+    pub fn run(&mut self, label: impl Into<String>, history: &[StepRecord]) {
+        self.runs.push(RunCertificate::of(label, history));
+    }
+
     /// Records a quantity in its SI unit (`1` for a dimensionless one).
     pub fn quantity(&mut self, name: &str, value: f64, unit: &'static str) {
         self.quantities.push(Quantity {
@@ -269,4 +356,43 @@ pub fn solve_all(scene: &Scene, path: &Path) -> Result<crate::run::Solved, Bench
         });
     }
     Ok(solved)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lcp::LcpStatus;
+    use crate::perf::runs::{level_scene, run_once, Study, Variant};
+
+    /// A run's certificate sums its increments, names a failed attempt that later steps
+    /// replaced and a failed last increment, and takes its residuals from the certified
+    /// increments only.
+    #[test]
+    fn a_run_certificate_names_its_failed_attempts() {
+        let path = Path::new("reference/prandtl-footing/scene.toml");
+        let base = Scene::read(path).unwrap();
+        let scene = level_scene(&base, Study::Footing, 0.25);
+        let h = run_once(&scene, path, Study::Footing, &Variant::Fast.solver())
+            .unwrap()
+            .history;
+        let clean = RunCertificate::of("footing", &h);
+        assert_eq!(clean.certified(), "all");
+        assert_eq!(clean.increments, h.len());
+        assert_eq!(clean.lcps, h.iter().map(|r| r.passes).sum::<usize>());
+        assert!(
+            clean.lcps > clean.increments,
+            "screening passes: {}",
+            clean.lcps
+        );
+        let mut failed = h.clone();
+        failed[3].status = LcpStatus::RayTermination;
+        failed[3].equilibrium = 1.0;
+        failed.last_mut().unwrap().status = LcpStatus::PivotLimit;
+        let cert = RunCertificate::of("footing", &failed);
+        assert_eq!(
+            cert.certified(),
+            "all others; 1 failed attempt retried in smaller steps; the last ended as PivotLimit"
+        );
+        assert!(cert.worst[0] < 1.0 && cert.worst[0] <= clean.worst[0]);
+    }
 }

@@ -35,7 +35,7 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         t.push(&[s.mesh.nodes[n][0], s.analysis.u[2 * n + 1], exact_u]);
     }
     out.tables.push(t);
-    out.history = s.analysis.history.clone();
+    out.main_run("the scene's schedule", s.analysis.history.clone());
     out.notes.push(format!(
         "{} elements, {} integration points; every point carries the uniform stress to {:.1e} of p.",
         s.mesh.elements.len(),
@@ -124,7 +124,7 @@ pub fn run_contact(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError
         }
     }
     out.tables.push(t);
-    out.history = an.history.clone();
+    out.main_run("pressed between the plates", an.history.clone());
     out.notes.push(format!(
         "{} elements, {} integration points, {} + {} contact elements (uniform edge, h = {} m), \
          E_n = {:.1e} Pa/m. Every point carries the uniform stress to {:.1e} of p; the nodal \
@@ -215,6 +215,7 @@ pub fn run_contact(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError
         pins.push(ca.reactions()[2 * corner + 1]);
         states.push((tp, stresses, ca.u.clone(), b));
     }
+    out.run("press, lift, re-press cycle", &ca.history);
     // Forces while the top is open (steps 2 and 3) and the re-press against the first press.
     let lifted = states[1..3]
         .iter()

@@ -245,6 +245,28 @@ const LOCKING: [(Pattern, f64, &str, &str); 3] = [
     (Pattern::Quadratic, 1.0, "T6", "t6"),
 ];
 
+/// A run's label in the report's table of certificates: its part of the benchmark, friction
+/// angle, polygon, dilatancy factor, element pattern and cell scale.
+fn run_label(part: &str, scene: &Scene, cells: f64) -> String {
+    let pattern = match &scene.mesh {
+        MeshSpec::Rectangle { pattern, .. } => match pattern {
+            Pattern::Diagonal => "T3",
+            Pattern::Crossed => "crossed T3",
+            Pattern::Quadratic => "T6",
+            Pattern::QuadraticStraight => "straight-sided T6",
+            Pattern::Cubic => "T10",
+        },
+        _ => "mesh",
+    };
+    match scene.material[0].plastic {
+        Some(p) => format!(
+            "{part}: phi = {}, {:?}, psi factor {}, {pattern}, cells x {cells}",
+            p.friction_angle, p.polygon, p.dilatancy_factor
+        ),
+        None => format!("{part}: elastic, {pattern}, cells x {cells}"),
+    }
+}
+
 /// A footing scene's mesh and model with the strip prescribed, the strip's nodes and the
 /// cohesion c.
 fn footing_model(
@@ -561,7 +583,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         .chain(locking_scenes)
         .chain(reach_scenes)
         .collect();
-    let reach_start = tasks.len() + 2 * CONVERGENCE_SCALES.len() + LOCKING.len();
+    let locking_start = tasks.len() + 2 * CONVERGENCE_SCALES.len();
+    let reach_start = locking_start + LOCKING.len();
     // The cell scale of run i and whether it is a psi = 0 run (of the study or the reach scan).
     let cells_of = |i: usize| match tasks.get(i) {
         Some(t) => (t.3.unwrap_or(1.0), t.2 == 0.0),
@@ -598,8 +621,22 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         }
         Ok(run)
     });
+    for (i, r) in runs.iter().enumerate() {
+        if let Ok(r) = r {
+            let part = if i < tasks.len() {
+                "study"
+            } else if i < locking_start {
+                "convergence"
+            } else if i < reach_start {
+                "locking"
+            } else {
+                "reach scan"
+            };
+            out.run(run_label(part, &scenes[i], cells_of(i).0), &r.history);
+        }
+    }
     let reach_runs = runs.split_off(reach_start);
-    let locking_runs = runs.split_off(tasks.len() + 2 * CONVERGENCE_SCALES.len());
+    let locking_runs = runs.split_off(locking_start);
     let coarse_runs = runs.split_off(tasks.len());
     let mut main_history = Vec::new();
     let mut pivot_bound = Vec::new();
@@ -913,8 +950,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
              the inscribed and circumscribed 24-gons, T10; cells scaled by 1/2, 3/4 and 1 of the \
              validation mesh, the same grading). Observed order {order:.2} against 2 + pi. The \
              midpoint removes the polygon's first-order error (the two polygons' limits differ \
-             by the factor 1 / cos(pi/24) = 1.0086), not all of it: the bench's finer levels \
-             show where it levels off."
+             by the factor 1 / cos(pi/24) = 1.0086), not all of it; the bench carries the same \
+             refinement on to finer levels (`reports/perf/work_precision.csv`, `fast` rows)."
         ),
         plot: Plot::Chart(Figure {
             title: "Prandtl footing (phi = 0): capacity error under refinement".into(),
@@ -1050,10 +1087,11 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
              cell scales (nonassociated_reach.csv), settlement at its last solved increment \
              over the first-yield settlement, and where the conventional Newton method with \
              increment cutting stops on the same mesh and schedule: {}. The point where Lemke \
-             meets a ray of the non-PSD M does not move steadily with the mesh (a mesh measured \
-             outside validate is given at REACH_SCALES in src/benchmark/prandtl.rs; what was tried \
-             against the ray, cuts, screening off, covering vectors, a semismooth Newton method \
-             and plastic-multiplier control, at RAY_CUTS).",
+             meets a ray of the non-PSD M does not move steadily with the mesh. Nothing tried passed \
+             the ray: more increment cuts, all conditions in the LCP (no screening), other \
+             covering vectors, a semismooth Newton method from 12 starts and plastic-multiplier \
+             control all end there too (the doc of `RAY_CUTS` in src/benchmark/prandtl.rs gives \
+             the measurements).",
             cells.join(", ")
         ));
     }

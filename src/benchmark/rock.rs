@@ -21,6 +21,7 @@
 //!   (|P_t / P_n| of the elastic, fully stuck specimen: the mu below which an element slides).
 
 use super::{params, BenchmarkError, FigureOut, Outcome, Plot, Table};
+use crate::contact::SLIP_TOLERANCE;
 use crate::point::Origin;
 use crate::report::figure::{Figure, MeshPlot, Series, SeriesStyle};
 use crate::scene::Scene;
@@ -129,7 +130,8 @@ pub(crate) fn run_case(
             let (pt, pn) = (p.stress[0], p.stress[1]);
             let grew =
                 after[i] - before[i] > 1e-9 * mu * pn.abs() / p.d[(0, 0)].max(f64::MIN_POSITIVE);
-            let at_limit = mu > 0.0 && pn < 0.0 && pt.abs() >= mu * pn.abs() * (1.0 - 1e-9);
+            let at_limit =
+                mu > 0.0 && pn < 0.0 && pt.abs() >= mu * pn.abs() * (1.0 - SLIP_TOLERANCE);
             (p.position[0], pt, pn, mu > 0.0 && (grew || at_limit))
         })
         .collect();
@@ -223,8 +225,9 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
          tributary lengths L/10 at the two end elements and L/5 inside. The mean plate pressure \
          is P/(2L) = {:.4} Pa against the plane-strain uniaxial strength 2c cos(phi)/(1 - sin(phi)) \
          = {:.4} Pa ({} inscribed planes: {:.4} Pa), so the specimen is loaded beyond its \
-         unconfined strength and only the plate friction holds it (smaller L collapses at \
-         mu = 0.1: a Lemke ray in the last increment). Penalty contact: E_n = {en:.1e} Pa/m, \
+         unconfined strength and only the plate friction holds it (with a smaller L the last \
+         increment at mu = 0.1 ends on a Lemke ray, which with friction suggests collapse but \
+         does not prove it). Penalty contact: E_n = {en:.1e} Pa/m, \
          E_t = {et:.1e} Pa/m ({:.0} times E/h of an element, h = L/5). Element 1 lies on the \
          symmetry axis x = 0, element 6 at the free corner A = (L, L); boundary AB is the free \
          side x = L from A down to B = (L, 0).",
@@ -241,16 +244,15 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
         },
         en / (mat.young / (width / 5.0)),
     ));
-    out.notes.push(
+    out.notes.push(format!(
         "Quantity names: for each case <c> = mu<mu>_psi<psi> (e.g. mu0.1_psi0), \
          normal_force_<c>_e1 .. _e6 (P_n of contact element i in N/m, negative in compression \
          as in Table 2; e1 on the axis, e6 at the corner A), total_normal_force_<c> (their sum), \
-         sliding_elements_<c> (count of elements with |P_t| = mu |P_n| within 1e-9 relative or \
+         sliding_elements_<c> (count of elements with |P_t| = mu |P_n| within {SLIP_TOLERANCE:e} relative or \
          slip multipliers that grew in the last increment), u_A_<c> (horizontal displacement \
          of A in m, positive outward); u_A_ratio_mu0.1_over_mu0.2_psi<psi>, elastic_stick_ratio_e1 .. _e6 \
          (|P_t/P_n| of the elastic fully stuck specimen)."
-            .into(),
-    );
+    ));
 
     // Per-case quantities.
     let mut cases_t = Table::new(
@@ -436,8 +438,8 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
          unknown size sets: while the scene was designed (same mesh and penalties, L varied, \
          not re-run here) the ratio was 2.8 / 3.8 (psi = 0 / 1) at L = 62 m, 3.0 / 5.3 at \
          60 m, 6.1 / 7.3 at 59 m, and at L <= 58 m the last increment of mu = 0.1 ends on a \
-         Lemke ray for both psi (past the discrete limit load; with friction M is \
-         nonsymmetric, so the ray is not a proof). The paper's 25 / 36 needs a load even \
+         Lemke ray for both psi (with friction M is nonsymmetric, so the ray suggests the \
+         discrete limit load but does not prove it). The paper's 25 / 36 needs a load even \
          closer to the mu = 0.1 limit; we keep L = 62 m (mean pressure 1 Pa) rather than tune \
          L to it. Not reproduced quantitatively; the trend (u_A falls steeply with mu, more \
          for psi = 1) is."
@@ -629,6 +631,10 @@ pub fn run(scene: &Scene, path: &Path) -> Result<Outcome, BenchmarkError> {
          increment before screening).",
         cases[0].history.first().map_or(0, |r| r.conditions)
     ));
+    for c in &cases {
+        out.run(format!("mu = {}, psi = {}", c.mu, c.psi), &c.history);
+    }
+    out.run("elastic, fully stuck", &stick.history);
     out.history = cases
         .iter()
         .find(|c| c.mu == 0.1 && c.psi == 0.0)

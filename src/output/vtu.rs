@@ -13,13 +13,15 @@
 //!   its node, with point and cell data `displacement` (of the node), `contact_force` (P_t, P_n,
 //!   0: N per unit thickness; P_n < 0 is compression), `opening` (m, the normal opening, a
 //!   total quantity) and `status`: **0 = open** (opening > 0), **1 = stick**, **2 = slip** (a
-//!   friction multiplier grew in this increment, or |P_t| = mu |P_n| within a relative 1e-8;
+//!   friction multiplier grew in this increment, or |P_t| = mu |P_n| within a relative
+//!   [`crate::contact::SLIP_TOLERANCE`];
 //!   a frictionless contact in contact is always slipping). Exact (Signorini) contacts follow the
 //!   penalty ones, with P_n = -lambda and opening = gap.
 //! * `ID.pvd`: the series, timestep = step number (load factors may go down on unloading),
 //!   part 0 the mesh and part 1 the contacts. Rewritten after every increment, so a run that
 //!   stops still leaves a readable series.
 
+use crate::contact::SLIP_TOLERANCE;
 use crate::element::ElementKind;
 use crate::mesh::Mesh;
 use crate::point::Origin;
@@ -39,9 +41,6 @@ pub enum ContactStatus {
     /// Closed and sliding.
     Slip = 2,
 }
-
-/// Relative tolerance of |P_t| = mu |P_n|.
-const SLIP_TOLERANCE: f64 = 1e-8;
 
 /// One contact's values for output.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -748,7 +748,10 @@ fn write_all(
            (`polygon_scaling_deviation_phi0`, measured 1.8e-5). The inscribed load alone would \
            cross 2 + pi on its way to its own polygon's limit, below 2 + pi. `hertz-tubes`: penalty contact, the scene's two load factors (no \
            equilibrium-correction increments); error = |b / b_Hertz - 1| of the second-moment \
-           half-width at P = 980 N/m (b_Hertz = 4.30562e-4 m).\n\
+           half-width at P = 980 N/m (b_Hertz = 4.30562e-4 m). Below about 1e-4 that error is \
+           no longer the mesh's: the penalty contact itself (E_n = 1e16 Pa/m) differs from \
+           exact contact by about 1e-4 in b (`reports/hertz-tubes/penalty_study.csv`), so the \
+           finest Hertz levels stop improving.\n\
          - Levels: every segment's cell count of the scene's mesh scaled by the level's factor \
            (rounded, at least 1): footing {:?}, Hertz {:?}.\n\
          - Wall time (`std::time::Instant`) covers model build, assembly and factorization of K \
@@ -1013,7 +1016,7 @@ fn write_all(
             st.id()
         );
     }
-    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `fallbacks` those of them handed to the dense path (listed under the table with their reasons):\n");
+    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `fallbacks` those of them handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
     for r in &screen_rows {
         let _ = writeln!(
             md,
@@ -1076,7 +1079,7 @@ fn write_all(
            active set (`path_events.csv`, above). With the dense inverse each pivot costs O(m s) (m conditions in \
            the LCP, s basic multipliers, both growing with the plastic zone); with the bordered \
            sparse basis, which the footing's larger LCPs use, it costs about one sparse solve \
-           with K bordered by the s basic conditions (its tied ratio tests a few more), so \
+           with K bordered by the s basic conditions (a tie in its ratio test a few more), so \
            `fast` stays above the physical limit, which pays one pair of triangular solves per \
            active condition and increment in blocks ({footing_range} times it over the footing \
            levels); on Hertz (a few dozen conditions) it is {hertz_range} times it (the limit's \

@@ -4,8 +4,8 @@
 
 use super::figure::{draw_panels_png, draw_png};
 use super::format::{format_sig, write_atomic};
-use crate::benchmark::{Outcome, Plot, DIGITS};
-use crate::reference::{Check, Kind, References};
+use crate::benchmark::{Outcome, Plot, RunCertificate, DIGITS};
+use crate::reference::{Check, Kind, References, REGRESSION_REL};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -79,14 +79,20 @@ pub fn write_scene(
             .map(|q| q.unit)
             .or(expected.map(|e| e.unit.as_str()))
             .unwrap_or("");
-        // Where the absolute floor of a physics reference governs (abs > rel |ref|), the error
-        // and the tolerance are shown absolute: the floor over a small reference would read as
-        // a relative tolerance of hundreds.
-        let floor = expected
-            .filter(|e| c.kind != Kind::Regression && e.abs > e.rel * c.reference.abs())
-            .map(|e| e.abs);
+        // Where an absolute floor governs (the tolerance is above the relative part: abs >
+        // rel |ref|, for a physics reference or a regression value), the error and the
+        // tolerance are shown absolute: the floor over a small reference would read as a
+        // relative tolerance of hundreds. (max(abs, rel |ref|) / |ref| is rel to rounding when
+        // the relative part governs.)
+        let rel = match c.kind {
+            Kind::Regression => Some(REGRESSION_REL),
+            _ => expected.map(|e| e.rel),
+        };
+        let floor = rel
+            .filter(|&rel| c.reference != 0.0 && c.tolerance > rel * (1.0 + 1e-12))
+            .map(|_| c.tolerance * c.reference.abs());
         let (error, tolerance) = match floor {
-            Some(abs) if c.reference != 0.0 => (
+            Some(abs) => (
                 format!("abs {}", format_sig((c.computed - c.reference).abs(), 2)),
                 format!("abs {}", format_sig(abs, 2)),
             ),
@@ -107,11 +113,27 @@ pub fn write_scene(
     }
     if !refs.expected.quantity.is_empty() {
         let _ = writeln!(md, "\nWhy each physics tolerance, and what it verifies:\n");
-        for e in &refs.expected.quantity {
+        // Consecutive quantities with the same tolerance reason share one item (a requirement or
+        // source that differs only by the quantity's case is given for the first).
+        for group in refs.expected.quantity.chunk_by(|a, b| a.reason == b.reason) {
+            let e = &group[0];
+            let names: Vec<String> = group.iter().map(|q| format!("`{}`", q.name)).collect();
+            let likewise = |same: bool| {
+                if same {
+                    ""
+                } else {
+                    " (likewise for each of the others)"
+                }
+            };
             let _ = writeln!(
                 md,
-                "- `{}`: {} *Tolerance:* {} *Source:* {}",
-                e.name, e.requirement, e.reason, e.source
+                "- {}: {}{} *Tolerance:* {} *Source:* {}{}",
+                names.join(", "),
+                e.requirement,
+                likewise(group.iter().all(|q| q.requirement == e.requirement)),
+                e.reason,
+                e.source,
+                likewise(group.iter().all(|q| q.source == e.source)),
             );
         }
     }
@@ -177,6 +199,9 @@ pub fn write_scene(
                 format_sig(r.load_factor, 4)
             );
         }
+    }
+    if !outcome.runs.is_empty() {
+        md.push_str(&runs_table(&outcome.runs));
     }
     for n in &outcome.notes {
         let _ = writeln!(md, "\n{n}");
@@ -254,4 +279,35 @@ pub fn write_summary(
     }
     let path = reports.join("README.md");
     write_atomic(&path, md.as_bytes()).map_err(|e| io(&path, e))
+}
+
+/// The certificates of every run of a scene, one row each, after a line that counts them.
+fn runs_table(runs: &[RunCertificate]) -> String {
+    let clean = runs.iter().filter(|r| r.uncertified == 0).count();
+    let mut md = format!(
+        "\nCertificates of every run of the scene ({} runs, {clean} of them certified in every \
+         increment). An increment counts once per attempt: one that failed and was retried in \
+         smaller steps (increment cutting after a ray of a non-PSD M, a bisection toward a \
+         collapse) is named in its run's row, as is a last increment that ended the run; the \
+         residuals are the worst over the certified increments:\n\n\
+         | run | increments | LCPs | certified | max pivots | equilibrium | complementarity | \
+         smallest condition value | LCPs on the bordered basis | fallbacks |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
+        runs.len()
+    );
+    for r in runs {
+        let [eq, cp, fe] = r.worst;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {eq:.0e} | {cp:.0e} | {fe:.0e} | {} | {} |",
+            r.label,
+            r.increments,
+            r.lcps,
+            r.certified(),
+            r.max_pivots,
+            r.bordered,
+            r.fallbacks
+        );
+    }
+    md
 }

@@ -370,7 +370,7 @@ pub fn hertz_scene(quick: bool) -> Result<(Scene, std::path::PathBuf), String> {
 /// The benchmark's exact-contact run on `scene`.
 pub fn hertz_exact(scene: &Scene, path: &std::path::Path) -> Result<HertzExact, String> {
     use crate::benchmark::hertz::{contact_spacing, exact_run, recover};
-    let runs = exact_run(scene, path).map_err(|e| e.to_string())?;
+    let runs = exact_run(scene, path).map_err(|e| e.to_string())?.loads;
     let p1 = hertz_unit_load(scene, path)?;
     let h = runs
         .first()
