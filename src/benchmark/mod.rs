@@ -362,16 +362,14 @@ pub fn solve_all(scene: &Scene, path: &Path) -> Result<crate::run::Solved, Bench
 mod tests {
     use super::*;
     use crate::lcp::LcpStatus;
-    use crate::perf::runs::{level_scene, run_once, Study, Variant};
+    use crate::perf::runs::{coarsest_footing, run_once, Study, Variant};
 
     /// A run's certificate sums its increments, names a failed attempt that later steps
     /// replaced and a failed last increment, and takes its residuals from the certified
     /// increments only.
     #[test]
     fn a_run_certificate_names_its_failed_attempts() {
-        let path = Path::new("reference/prandtl-footing/scene.toml");
-        let base = Scene::read(path).unwrap();
-        let scene = level_scene(&base, Study::Footing, 0.25);
+        let (scene, path) = coarsest_footing();
         let h = run_once(&scene, path, Study::Footing, &Variant::Fast.solver())
             .unwrap()
             .history;

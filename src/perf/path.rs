@@ -167,9 +167,7 @@ mod tests {
     /// one change per condition and increment; split in two, it solves twice the increments.
     #[test]
     fn one_sub_increment_is_the_study_run() {
-        let path = Path::new("reference/prandtl-footing/scene.toml");
-        let base = Scene::read(path).unwrap();
-        let scene = runs::level_scene(&base, Study::Footing, 0.25);
+        let (scene, path) = runs::coarsest_footing();
         let run = runs::run_once(&scene, path, Study::Footing, &Variant::Fast.solver()).unwrap();
         let one = measure(&scene, path, 0, 1).unwrap();
         assert_eq!(one.pivots, run.pivots);

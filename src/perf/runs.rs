@@ -158,6 +158,14 @@ pub fn level_scene(base: &Scene, study: Study, s: f64) -> Scene {
     sc
 }
 
+/// The study's coarsest footing scene (level 0, scale 0.25) and its path, for tests.
+#[cfg(test)]
+pub(crate) fn coarsest_footing() -> (Scene, &'static Path) {
+    let path = Path::new("reference/prandtl-footing/scene.toml");
+    let base = Scene::read(path).expect("the footing scene reads");
+    (level_scene(&base, Study::Footing, 0.25), path)
+}
+
 /// Footing half-width b of the scene's `[benchmark]` table.
 pub fn half_width(scene: &Scene) -> f64 {
     scene
