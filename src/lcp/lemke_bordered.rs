@@ -53,9 +53,12 @@
 //! 569 s before and 504 s after, with the same pivots in every increment. On level 8 the
 //! factor of A_Z in the last increments (about 2.27 million entries, 18.1 MB) and 96 border
 //! solves of its 35,500 rows (27 MB) do not fit the 32 MiB last-level cache together, where
-//! level 7's do (984,000 entries, 7.9 MB, and 14 MB for 18,400 rows): which we take to be why
-//! the time per pivot grew 2.7 times from level 7 to 8 in the committed study (3.3 times in the
-//! one before, on the code before the blocked Schur step) for 2.0 times the dofs.
+//! level 7's do (984,000 entries, 7.9 MB, and 14 MB for 18,400 rows): which we took to be why
+//! the time per pivot grew 2.7 times from level 7 to 8 in the study on `a6488bd` (3.3 times in
+//! the one before, on the code before the blocked Schur step) for 2.0 times the dofs. The next
+//! study, of the same solver code on a slower day of the machine (level 7 173 s against 86 s,
+//! level 8 562 s against 535 s), measured 1.4 times: how much of the jump is the cache is not
+//! settled by these timings; cache misses were not measured.
 
 use super::bordered::{BorderedError, Updated};
 use super::certificate::Certificate;
