@@ -103,9 +103,9 @@ pub struct FigureOut {
 /// over its increments from their [`StepRecord`]s.
 #[derive(Debug, Clone)]
 pub struct RunCertificate {
-    /// What the run is (e.g. "phi = 20, inscribed, psi = 1, validation mesh").
+    /// What the run is (e.g. "convergence: phi = 0, Inscribed, psi factor 1, T10, cells x 0.5").
     pub label: String,
-    /// Increments solved, a failed last one included.
+    /// Increment records: every attempt, failed ones included.
     pub increments: usize,
     /// LCPs solved: screening passes over all increments.
     pub lcps: usize,
