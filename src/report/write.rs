@@ -285,7 +285,7 @@ pub fn write_summary(
 fn runs_table(runs: &[RunCertificate]) -> String {
     let clean = runs.iter().filter(|r| r.uncertified == 0).count();
     let mut md = format!(
-        "\nCertificates of every run of the scene ({} runs, {clean} of them certified in every \
+        "\nCertificates of every run of the scene ({} run{}, {clean} of them certified in every \
          increment). An increment counts once per attempt: one that failed and was retried in \
          smaller steps (increment cutting after a ray of a non-PSD M, a bisection toward a \
          collapse) is named in its run's row, as is a last increment that ended the run; the \
@@ -293,7 +293,8 @@ fn runs_table(runs: &[RunCertificate]) -> String {
          | run | increments | LCPs | certified | max pivots | equilibrium | complementarity | \
          smallest condition value | LCPs on the bordered basis | fallbacks |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
-        runs.len()
+        runs.len(),
+        if runs.len() == 1 { "" } else { "s" }
     );
     for r in runs {
         let [eq, cp, fe] = r.worst;
