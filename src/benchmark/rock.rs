@@ -15,7 +15,7 @@
 //!   compression, as in the paper's Table 2), element 1 at x = 0, element 6 at x = L;
 //! - `total_normal_force_<c>`: their sum (equilibrium with the plate: -62 N/m);
 //! - `sliding_elements_<c>`: elements that slide at the end (|P_t| = mu |P_n| within a relative
-//!   1e-9, or their slip multipliers grew in the last increment);
+//!   [`crate::contact::SLIP_TOLERANCE`], or their slip multipliers grew in the last increment);
 //! - `u_A_<c>`: horizontal displacement of A (m, positive outward);
 //! - and across cases: `u_A_ratio_mu0.1_over_mu0.2_psi0` / `_psi1`, `elastic_stick_ratio_e1` .. `_e6`
 //!   (|P_t / P_n| of the elastic, fully stuck specimen: the mu below which an element slides).
