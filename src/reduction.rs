@@ -12,7 +12,8 @@
 //! w = (r - M shift) + M z.
 
 use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
-use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, Structure};
+use crate::lcp::interior::{predict_active_set, MAX_ITERATIONS};
+use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, FallbackReason, Structure};
 use crate::lcp::{
     restart_on_ray, solve_lemke_continued, solve_lemke_warm, Columns, LazyColumns, Lcp,
     LcpSolution, LcpStatus, LcpView, LemkeSettings, RayReport,
@@ -41,10 +42,29 @@ pub struct ReducedSolution {
     pub bordered: bool,
     /// On the bordered basis: why it handed the LCP to the dense path, if it did.
     pub fallback: Option<Fallback>,
+    /// What the interior-point prediction of Lemke's start did ([`LcpStrategy::interior_from`]).
+    pub interior: InteriorUse,
     /// |K du - Phi dl - q| over max(|q|, the increment's force level) (infinity norms,
     /// [`equilibrium_residual`]).
     pub equilibrium: f64,
 }
+
+/// The interior-point prediction of one reduced solve ([`crate::lcp::interior`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct InteriorUse {
+    /// Its iterations (one factorization of the bordered matrix each; 0: not run).
+    pub iterations: usize,
+    /// Lemke started from the predicted set: the iteration converged and the set's M_ZZ
+    /// factored (else Lemke started from the guess).
+    pub used: bool,
+    /// The iteration converged but its set's M_ZZ did not factor.
+    pub unfactored: bool,
+}
+
+/// A later screening pass runs the interior-point prediction again only when it added more
+/// than this fraction of its rows. Measured on footing level 7 (11,846 dofs; a throwaway
+/// driver): 0.005 took 30.7 s, 0.02 32.8 s, every pass 43.4 s, the first pass only 40.4 s.
+pub const INTERIOR_REPEAT: f64 = 0.005;
 
 /// How the LCP of a reduced solve is solved.
 #[derive(Debug, Clone, Copy)]
@@ -53,6 +73,9 @@ pub struct LcpStrategy<'a> {
     pub lemke: &'a LemkeSettings,
     /// Primal-dual active-set iterations that refine the guess first (0: off).
     pub predictor_iterations: usize,
+    /// On the bordered basis, LCPs of at least this many rows start Lemke from the set that
+    /// the interior-point iteration predicts ([`crate::lcp::interior`]; None: from `guess`).
+    pub interior_from: Option<usize>,
     /// Covering-vector restarts after a ray of a non-PSD M ([`restart_on_ray`]).
     pub restarts: usize,
     /// Form a column of M only when the solver reads it (else all of M before the solve).
@@ -180,6 +203,12 @@ impl ColumnCache {
 /// `strategy.bordered_from` is used: its warm start from the last pass's active set is that
 /// same basis, and it keeps no dense inverse to continue from).
 ///
+/// On the bordered basis, an LCP of at least `strategy.interior_from` rows starts Lemke from
+/// the set that the interior-point iteration predicts ([`crate::lcp::interior`]) instead of
+/// `guess`: in the first pass, and in a later one that added more than [`INTERIOR_REPEAT`] of
+/// its rows; when the iteration does not converge, or its set's M_ZZ does not factor, Lemke
+/// starts from `guess` ([`ReducedSolution::interior`] records which).
+///
 /// `keep_problem`: return the LCP with M in full in [`ReducedSolution::problem`].
 #[allow(clippy::too_many_arguments)]
 pub fn solve_increment(
@@ -273,6 +302,30 @@ pub fn solve_increment(
             .collect();
         Some((old_rows?, basis))
     });
+    // On the bordered basis, the interior-point prediction replaces the guess: in the first
+    // pass, and in a later one that added more than INTERIOR_REPEAT of its rows (a few added
+    // rows cost Lemke less from the last pass's basis than a prediction costs).
+    let mut interior = InteriorUse::default();
+    let predict = bordered
+        && strategy.interior_from.is_some_and(|from| k >= from)
+        && previous
+            .is_none_or(|(pi, _)| k.saturating_sub(pi.len()) as f64 > INTERIOR_REPEAT * k as f64);
+    let start = if predict {
+        match predict_active_set(&structure, &qz, MAX_ITERATIONS) {
+            Ok(info) => {
+                interior.iterations = info.iterations;
+                interior.used = info.converged;
+                if info.converged {
+                    info.active
+                } else {
+                    guess.to_vec()
+                }
+            }
+            Err(_) => guess.to_vec(),
+        }
+    } else {
+        guess.to_vec()
+    };
     let dense;
     let mut fallback = None;
     let first = match &carried {
@@ -284,16 +337,28 @@ pub fn solve_increment(
             };
             crate::lcp::pdas::solve_pdas_lemke(&dense, settings, Some(guess), iterations).0
         }
-        _ if bordered => match solve_lemke_bordered(&structure, &qz, settings, guess) {
-            Ok(sol) => sol,
-            Err(f) => {
-                cache.borrow_mut().prepare(stiff, cs, incl);
-                let mut sol = solve_lemke_warm(view, settings, guess);
-                sol.pivots += f.pivots;
-                fallback = Some(f);
-                sol
+        _ if bordered => {
+            match solve_lemke_bordered(&structure, &qz, settings, &start).or_else(|f| {
+                match f.reason {
+                    // A predicted set whose M_ZZ does not factor: Lemke starts from the guess.
+                    FallbackReason::Factor(_) if interior.used && f.pivots == 0 => {
+                        interior.used = false;
+                        interior.unfactored = true;
+                        solve_lemke_bordered(&structure, &qz, settings, guess)
+                    }
+                    _ => Err(f),
+                }
+            }) {
+                Ok(sol) => sol,
+                Err(f) => {
+                    cache.borrow_mut().prepare(stiff, cs, incl);
+                    let mut sol = solve_lemke_warm(view, settings, guess);
+                    sol.pivots += f.pivots;
+                    fallback = Some(f);
+                    sol
+                }
             }
-        },
+        }
         Some((old_rows, basis)) => solve_lemke_continued(view, settings, basis, old_rows, guess),
         None => solve_lemke_warm(view, settings, guess),
     };
@@ -327,6 +392,7 @@ pub fn solve_increment(
         formed_columns,
         bordered,
         fallback,
+        interior,
         equilibrium,
     }
 }
@@ -429,6 +495,7 @@ mod tests {
         let strategy = LcpStrategy {
             lemke: &settings,
             predictor_iterations: 0,
+            interior_from: None,
             restarts: 0,
             lazy_columns: true,
             bordered_from: Some(1),

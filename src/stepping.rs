@@ -29,6 +29,17 @@ pub type EachLcp<'a> = dyn FnMut(usize, &crate::lcp::Lcp, &crate::lcp::LcpSoluti
 /// speed varies, so only the direction of that comparison is firm.
 pub const BORDERED_BASIS_FROM: usize = 500;
 
+/// Rows of an LCP on the bordered basis from which Lemke's start is predicted by the
+/// interior-point iteration ([`SolverSettings::interior_prediction_from`]). Measured on the
+/// footing (throwaway driver, pairs of runs at the same time, both orders): level 4 (LCPs up to
+/// 1,313 rows) 1.56 to 1.67 s from 2,000 (no prediction) against 1.69 to 1.84 s from 500;
+/// level 5 (up to 2,656 rows) 4.49 to 4.63 s against 4.40 to 4.46 s. From 500, against no
+/// prediction: level 7 29.5 s against 85.7 s; level 6 10.6 s against 17.3 s and level 8 185 s
+/// against 519 s (18,227 pivots against 73,450, 14,247 of them in the increment into collapse,
+/// where the predicted sets did not factor), these two with every violated plane of a point
+/// screened in per pass (`screen_per_block` = 24, measured the same on level 7: 29.3 s).
+pub const INTERIOR_PREDICTION_FROM: usize = 2000;
+
 /// How increments are solved. Defaults live here.
 #[derive(Debug, Clone)]
 pub struct SolverSettings {
@@ -71,6 +82,13 @@ pub struct SolverSettings {
     /// on a numerically false ray on large footing LCPs). Only a predictor: Lemke still solves
     /// and certifies every increment.
     pub predictor_iterations: usize,
+    /// Rows of an LCP on the bordered basis from which Lemke's starting set is predicted by
+    /// the interior-point iteration ([`crate::lcp::interior`], at most
+    /// [`crate::lcp::interior::MAX_ITERATIONS`]; again in a later pass only after
+    /// [`crate::reduction::INTERIOR_REPEAT`]); None: off, the warm start alone. Only a
+    /// predictor: Lemke still solves and certifies every increment, from the predicted set when
+    /// the iteration converged and the set's M_ZZ factors, else from the warm start.
+    pub interior_prediction_from: Option<usize>,
     /// How many of a point's violated conditions enter the LCP per pass (the most violated ones;
     /// a polygon vertex needs two). The others are checked after the solve.
     pub screen_per_block: usize,
@@ -123,6 +141,7 @@ impl Default for SolverSettings {
             lazy_columns: true,
             continue_passes: true,
             predictor_iterations: 0,
+            interior_prediction_from: Some(INTERIOR_PREDICTION_FROM),
             screen_per_block: 1,
             max_passes: 50,
             bordered_basis_from: Some(BORDERED_BASIS_FROM),
@@ -164,6 +183,15 @@ pub struct StepRecord {
     /// Passes whose LCP was started on the bordered basis
     /// ([`SolverSettings::bordered_basis_from`]), those that fell back included.
     pub bordered_passes: usize,
+    /// Passes whose Lemke started from the interior-point prediction
+    /// ([`SolverSettings::interior_prediction_from`]).
+    pub interior_passes: usize,
+    /// The prediction's iterations (one factorization of the bordered matrix each), summed
+    /// over all the passes that ran it.
+    pub interior_iterations: usize,
+    /// Passes whose predicted set (the iteration converged) did not factor as Lemke's basis,
+    /// so that Lemke started from the warm start.
+    pub interior_unfactored: usize,
     /// Per pass whose bordered solve handed its LCP to the dense path: the pass, the pivots it
     /// had spent and why ([`crate::lcp::lemke_bordered::Fallback`]).
     pub fallbacks: Vec<String>,
@@ -512,6 +540,7 @@ impl Analysis {
         let mut restarts = 0;
         let mut passes = 0;
         let mut bordered_passes = 0;
+        let (mut interior_passes, mut interior_iterations, mut interior_unfactored) = (0, 0, 0);
         let mut fallbacks = Vec::new();
         let mut previous: Option<(Vec<usize>, crate::reduction::ReducedSolution)> = None;
         loop {
@@ -536,6 +565,7 @@ impl Analysis {
                     } else {
                         0
                     },
+                    interior_from: settings.interior_prediction_from,
                     restarts: settings.covering_restarts,
                     lazy_columns: settings.lazy_columns,
                     bordered_from: settings.bordered_basis_from,
@@ -551,6 +581,9 @@ impl Analysis {
             pivots += sol.lcp.pivots;
             restarts += sol.ray.restarts;
             bordered_passes += usize::from(sol.bordered);
+            interior_passes += usize::from(sol.interior.used);
+            interior_iterations += sol.interior.iterations;
+            interior_unfactored += usize::from(sol.interior.unfactored);
             if let Some(f) = &sol.fallback {
                 fallbacks.push(format!("pass {passes}: {f}"));
             }
@@ -567,6 +600,9 @@ impl Analysis {
                 passes,
                 restarts,
                 bordered_passes,
+                interior_passes,
+                interior_iterations,
+                interior_unfactored,
                 fallbacks: fallbacks.clone(),
                 equilibrium: sol.equilibrium,
                 complementarity: sol.lcp.certificate.complementarity,

@@ -57,10 +57,19 @@ fn relative_difference(a: &[f64], b: &[f64]) -> f64 {
 /// Asserts that `settings` give `paper`'s final displacements and stresses to 1e-9; returns
 /// the increments' records.
 fn assert_as_paper(study: Study, s: f64, settings: &SolverSettings) -> Vec<StepRecord> {
-    let (u_paper, s_paper) = final_state(study, s, Variant::Paper);
+    assert_as(&final_state(study, s, Variant::Paper), study, s, settings)
+}
+
+/// [`assert_as_paper`] against `paper`'s final state already computed.
+fn assert_as(
+    (u_paper, s_paper): &(Vec<f64>, Vec<f64>),
+    study: Study,
+    s: f64,
+    settings: &SolverSettings,
+) -> Vec<StepRecord> {
     let (u, stress, history) = final_state_with(study, s, settings);
-    let du = relative_difference(&u_paper, &u);
-    let ds = relative_difference(&s_paper, &stress);
+    let du = relative_difference(u_paper, &u);
+    let ds = relative_difference(s_paper, &stress);
     assert!(
         du <= 1e-9 && ds <= 1e-9,
         "{} x{s}: u {du:e}, stress {ds:e}",
@@ -86,16 +95,38 @@ fn fast_gives_the_paper_variants_displacements_and_stresses() {
 /// (associated flow, C = Phi^T, so every LCP is offered that path, `lcp::lemke_bordered`), and
 /// every pass solved on it: none fell back to the dense path, which would give the same
 /// answer and hide a failure of the path (checked pivot for pivot by that module's tests).
+///
+/// The same with Lemke's start predicted by the interior-point iteration on every LCP
+/// (`interior_prediction_from` = 0; the default from 2,000 rows): the same answers, and the
+/// prediction was Lemke's start in most of the passes (it runs in the first pass and in a later
+/// one that added more than 0.5 % of its rows, and is dropped only when its set does not
+/// factor).
 #[test]
 fn the_bordered_basis_gives_the_paper_variants_displacements_and_stresses() {
-    let bordered = SolverSettings {
-        bordered_basis_from: Some(0),
-        ..SolverSettings::default()
-    };
     for s in [0.25, 0.5] {
-        for r in assert_as_paper(Study::Footing, s, &bordered) {
-            assert_eq!(r.bordered_passes, r.passes, "x{s} increment {}", r.step);
-            assert!(r.fallbacks.is_empty(), "x{s}: {:?}", r.fallbacks);
+        let paper = final_state(Study::Footing, s, Variant::Paper);
+        for interior in [None, Some(0)] {
+            let bordered = SolverSettings {
+                bordered_basis_from: Some(0),
+                interior_prediction_from: interior,
+                ..SolverSettings::default()
+            };
+            let history = assert_as(&paper, Study::Footing, s, &bordered);
+            for r in &history {
+                assert_eq!(r.bordered_passes, r.passes, "x{s} increment {}", r.step);
+                assert!(r.fallbacks.is_empty(), "x{s}: {:?}", r.fallbacks);
+            }
+            let passes: usize = history.iter().map(|r| r.passes).sum();
+            let predicted: usize = history.iter().map(|r| r.interior_passes).sum();
+            let iterations: usize = history.iter().map(|r| r.interior_iterations).sum();
+            if interior.is_none() {
+                assert_eq!((predicted, iterations), (0, 0), "x{s}");
+            } else {
+                assert!(
+                    2 * predicted > passes && iterations >= predicted,
+                    "x{s}: {predicted} of {passes} passes predicted, {iterations} iterations"
+                );
+            }
         }
     }
 }

@@ -122,6 +122,10 @@ pub struct Bordered {
     /// elimination tree (NONE for a root).
     supernode_of: Vec<usize>,
     parent: Vec<usize>,
+    /// U's diagonal entry of each condition, and where A_Z's diagonal entry of the condition is
+    /// among the values of `a` ([`Bordered::set_diagonal`]).
+    u_diagonal: Vec<f64>,
+    diagonal_at: Vec<usize>,
 }
 
 /// No parent: a root of the elimination tree.
@@ -137,15 +141,32 @@ impl Bordered {
         z: &[usize],
     ) -> Result<Self, BorderedError> {
         check_symmetric(cs, block_of, z)?;
-        Self::factor(stiff, cs, block_of, z)
+        Self::factor(stiff, cs, block_of, z, &[])
     }
 
-    /// [`Bordered::new`] for conditions already known to be symmetric ([`check_symmetric`]).
+    /// A_Z with `diagonal[a]` added to U's diagonal entry of condition `z[a]`,
+    /// [[K, Phi_Z], [Phi_Z^T, U_ZZ + diag]], factored: its Schur complement is M_ZZ + diag, the
+    /// Newton matrix of an interior-point step ([`super::interior`]). The conditions must be
+    /// symmetric ([`check_symmetric`]).
+    pub fn with_diagonal(
+        stiff: &Stiffness,
+        cs: &Conditions,
+        block_of: &[usize],
+        z: &[usize],
+        diagonal: &[f64],
+    ) -> Result<Self, BorderedError> {
+        assert_eq!(diagonal.len(), z.len(), "one diagonal entry per condition");
+        Self::factor(stiff, cs, block_of, z, diagonal)
+    }
+
+    /// [`Bordered::new`] for conditions already known to be symmetric ([`check_symmetric`]),
+    /// with `diagonal` (empty: none) as in [`Bordered::with_diagonal`].
     fn factor(
         stiff: &Stiffness,
         cs: &Conditions,
         block_of: &[usize],
         z: &[usize],
+        diagonal: &[f64],
     ) -> Result<Self, BorderedError> {
         let map = &stiff.map;
         let n = map.nfree;
@@ -164,7 +185,7 @@ impl Bordered {
         // (by position, symmetrized).
         let mut phi: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
         let mut u: Vec<Vec<(usize, f64)>> = Vec::with_capacity(z.len());
-        for &c in z {
+        for (a, &c) in z.iter().enumerate() {
             let mut col: Vec<(usize, f64)> = map.on_free(&cs.phi[c]).collect();
             col.sort_by_key(|e| e.0);
             col.dedup_by(|later, kept| {
@@ -180,7 +201,8 @@ impl Bordered {
                 .filter(|&c2| pos[c2] != usize::MAX)
                 .map(|c2| {
                     let v = 0.5 * (cs.u_entry(block_of, c, c2) + cs.u_entry(block_of, c2, c));
-                    (n + pos[c2], v)
+                    let extra = if c2 == c { diagonal.get(a) } else { None };
+                    (n + pos[c2], v + extra.unwrap_or(&0.0))
                 })
                 .collect();
             row.sort_by_key(|e| e.0);
@@ -227,6 +249,19 @@ impl Bordered {
             }
             col_ptr.push(rows.len());
         }
+        // Each condition's diagonal entry of A_Z among the values, and U's part of it.
+        let diagonal_at: Vec<usize> = (0..z.len())
+            .map(|a| {
+                let (lo, hi) = (col_ptr[n + a], col_ptr[n + a + 1]);
+                lo + rows[lo..hi]
+                    .iter()
+                    .position(|&r| r == n + a)
+                    .expect("every condition has its diagonal entry in U")
+            })
+            .collect();
+        let u_diagonal: Vec<f64> = (0..z.len())
+            .map(|a| vals[diagonal_at[a]] - diagonal.get(a).unwrap_or(&0.0))
+            .collect();
         let a = SparseColMat::new(
             SymbolicSparseColMat::new_checked(size, size, col_ptr, None, rows),
             vals,
@@ -253,20 +288,7 @@ impl Bordered {
             .try_reserve_exact(symbolic.len_val())
             .map_err(|e| oom(e.to_string()))?;
         values.resize(symbolic.len_val(), 0.0);
-        let scratch = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
-        let mut mem = MemBuffer::try_new(scratch).map_err(|e| oom(format!("{e:?}")))?;
-        symbolic
-            .factorize_numeric_llt(
-                &mut values,
-                a.as_ref(),
-                Side::Lower,
-                LltRegularization::default(),
-                Par::Seq,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .map_err(|e| BorderedError::NotPositiveDefinite(format!("{e:?}")))?;
-        Ok(Bordered {
+        let mut b = Bordered {
             n,
             a,
             symbolic,
@@ -274,7 +296,47 @@ impl Bordered {
             inv,
             supernode_of,
             parent,
-        })
+            u_diagonal,
+            diagonal_at,
+        };
+        b.numeric()?;
+        Ok(b)
+    }
+
+    /// Sets U_ZZ + diag as the condition block's diagonal (as [`Bordered::with_diagonal`]) and
+    /// factors A_Z anew on the same symbolic factor.
+    pub fn set_diagonal(&mut self, diagonal: &[f64]) -> Result<(), BorderedError> {
+        assert_eq!(
+            diagonal.len(),
+            self.u_diagonal.len(),
+            "one entry per condition"
+        );
+        let vals = self.a.val_mut();
+        for ((&at, u), d) in self.diagonal_at.iter().zip(&self.u_diagonal).zip(diagonal) {
+            vals[at] = u + d;
+        }
+        self.numeric()
+    }
+
+    /// The numeric Cholesky of A_Z into `values`.
+    fn numeric(&mut self) -> Result<(), BorderedError> {
+        let scratch = self
+            .symbolic
+            .factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let mut mem = MemBuffer::try_new(scratch)
+            .map_err(|e| BorderedError::OutOfMemory(format!("{e:?}")))?;
+        self.symbolic
+            .factorize_numeric_llt(
+                &mut self.values,
+                self.a.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| BorderedError::NotPositiveDefinite(format!("{e:?}")))?;
+        Ok(())
     }
 
     /// The supernodes on the paths from the given rows of A_Z to the roots of the elimination
@@ -350,8 +412,22 @@ impl Bordered {
         x + res
     }
 
-    /// A_Z^-1 rhs from the factor alone, by faer's full solve (the tests' reference).
-    #[cfg(test)]
+    /// x with (M_ZZ + diag) x = r (diag of [`Bordered::with_diagonal`], none for
+    /// [`Bordered::new`]), from the factor alone: one full forward and backward solve, no
+    /// refinement.
+    pub fn solve_conditions(&self, r: &[f64]) -> Vec<f64> {
+        let size = self.a.nrows();
+        let x = self.solve_unrefined(Mat::from_fn(size, 1, |i, _| {
+            if i < self.n {
+                0.0
+            } else {
+                r[i - self.n]
+            }
+        }));
+        (self.n..size).map(|i| x[(i, 0)]).collect()
+    }
+
+    /// A_Z^-1 rhs from the factor alone, by faer's full solve.
     fn solve_unrefined(&self, mut rhs: Mat<f64>) -> Mat<f64> {
         let scratch = self
             .symbolic
@@ -562,7 +638,7 @@ impl<'a> Updated<'a> {
             .filter_map(|(ch, _)| ch.added())
             .collect();
         check_symmetric(self.cs, self.block_of, &added)?;
-        let base = Bordered::factor(self.stiff, self.cs, self.block_of, &self.current)?;
+        let base = Bordered::factor(self.stiff, self.cs, self.block_of, &self.current, &[])?;
         let fixed = self.fixed.take().map(|(v, _)| v);
         *self = Updated::on(self.stiff, self.cs, self.block_of, &self.current, base);
         if let Some(v) = fixed {
@@ -1010,6 +1086,54 @@ mod tests {
             (x[0] - 0.5).abs() < 1e-15 && close(&y, [-0.5, -0.5]),
             "{x:?} {y:?}"
         );
+    }
+
+    /// The chain's M = U - Phi^T K^-1 Phi by hand (K^-1 = [[1, 1, 1], [1, 2, 2], [1, 2, 3]];
+    /// Phi columns e0 + e1, e2, e1 - e2, e0): (M + D) x = r from the factor with D and from
+    /// one whose diagonal was set to D afterwards ([`Bordered::set_diagonal`]), against faer's
+    /// dense LU of M + D.
+    #[test]
+    fn the_diagonal_shifted_factor_solves_m_plus_d() {
+        let (stiff, cs) = chain();
+        let block_of = cs.block_index();
+        let z: Vec<usize> = (0..cs.len()).collect();
+        let k_inv = [[1.0, 1.0, 1.0], [1.0, 2.0, 2.0], [1.0, 2.0, 3.0]];
+        let phi = [
+            [1.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 1.0, -1.0],
+            [1.0, 0.0, 0.0],
+        ];
+        let u = [
+            [10.0, 1.0, 0.0, 0.0],
+            [1.0, 10.0, 0.0, 0.0],
+            [0.0, 0.0, 10.0, 0.0],
+            [0.0, 0.0, 0.0, 8.0],
+        ];
+        let d = [0.5, 3.0, 1e-3, 40.0];
+        let m_plus_d = Mat::from_fn(4, 4, |i, j| {
+            let coupling: f64 = (0..3)
+                .flat_map(|a| (0..3).map(move |b| (a, b)))
+                .map(|(a, b)| phi[i][a] * k_inv[a][b] * phi[j][b])
+                .sum();
+            u[i][j] - coupling + if i == j { d[i] } else { 0.0 }
+        });
+        let r = [1.0, -2.0, 0.5, 3.0];
+        let mut expected = Mat::from_fn(4, 1, |i, _| r[i]);
+        faer::linalg::solvers::Solve::solve_in_place(&m_plus_d.partial_piv_lu(), expected.as_mut());
+        let fresh = Bordered::with_diagonal(&stiff, &cs, &block_of, &z, &d).unwrap();
+        let mut reset = Bordered::with_diagonal(&stiff, &cs, &block_of, &z, &[7.0; 4]).unwrap();
+        reset.set_diagonal(&d).unwrap();
+        for (what, b) in [("fresh", &fresh), ("reset", &reset)] {
+            let x = b.solve_conditions(&r);
+            for (i, xi) in x.iter().enumerate() {
+                let e = expected[(i, 0)];
+                assert!(
+                    (xi - e).abs() <= 1e-12 * e.abs().max(1.0),
+                    "{what} {i}: {xi} vs {e}"
+                );
+            }
+        }
     }
 
     /// On [`lattice`] with one condition of Z0 removed and one added: right-hand sides from a

@@ -143,7 +143,7 @@ impl Structure<'_> {
 
 /// The rows of the LCP in compressed form: Phi_i on the free dofs and U_ij over the rows j of
 /// i's block (the LCP rows of its block's included conditions).
-struct Rows {
+pub(super) struct Rows {
     phi_ptr: Vec<usize>,
     phi: Vec<(usize, f64)>,
     u_ptr: Vec<usize>,
@@ -151,7 +151,8 @@ struct Rows {
 }
 
 impl Rows {
-    fn new(s: &Structure, row_of: &[usize]) -> Self {
+    /// The rows of `s`, with `row_of` the LCP row of each condition (NONE outside).
+    pub(super) fn new(s: &Structure, row_of: &[usize]) -> Self {
         let (cs, block_of) = (s.cs, s.block_of);
         let mut r = Rows {
             phi_ptr: vec![0],
@@ -171,6 +172,48 @@ impl Rows {
             r.u_ptr.push(r.u.len());
         }
         r
+    }
+
+    /// sum_k M_ik x_k = U_i x + Phi_i^T y for row i, from x by LCP row and y = -K^-1 Phi x on
+    /// the free dofs.
+    pub(super) fn m_row(&self, i: usize, x: &[f64], y: &[f64]) -> f64 {
+        let u: f64 = self.u[self.u_ptr[i]..self.u_ptr[i + 1]]
+            .iter()
+            .map(|&(j, v)| v * x[j])
+            .sum();
+        let phi: f64 = self.phi[self.phi_ptr[i]..self.phi_ptr[i + 1]]
+            .iter()
+            .map(|&(f, v)| v * y[f])
+            .sum();
+        u + phi
+    }
+
+    /// M v over all rows, M = U - Phi^T K^-1 Phi applied without forming a column (one refined
+    /// solve with K), and per row the sum of the magnitudes of its terms,
+    /// |U_i| |v| + |Phi_i|^T |K^-1 Phi v| (the rounding scale of the product).
+    pub(super) fn product(&self, s: &Structure, v: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let rows = self.u_ptr.len() - 1;
+        let mut f = vec![0.0; s.stiff.map.nfree];
+        for (i, &vi) in v.iter().enumerate().filter(|(_, &vi)| vi != 0.0) {
+            for &(dof, p) in &self.phi[self.phi_ptr[i]..self.phi_ptr[i + 1]] {
+                f[dof] += p * vi;
+            }
+        }
+        let y: Vec<f64> = s.stiff.solve(&f).iter().map(|x| -x).collect();
+        let terms = (0..rows)
+            .map(|i| {
+                let u: f64 = self.u[self.u_ptr[i]..self.u_ptr[i + 1]]
+                    .iter()
+                    .map(|&(j, x)| (x * v[j]).abs())
+                    .sum();
+                let phi: f64 = self.phi[self.phi_ptr[i]..self.phi_ptr[i + 1]]
+                    .iter()
+                    .map(|&(dof, p)| (p * y[dof]).abs())
+                    .sum();
+                u + phi
+            })
+            .collect();
+        ((0..rows).map(|i| self.m_row(i, v, &y)).collect(), terms)
     }
 }
 
@@ -197,16 +240,7 @@ impl State<'_> {
     /// sum_k M_i,Z[k] x_k = U_iZ x + Phi_i^T y (y = -K^-1 Phi_Z x), from x by LCP row
     /// ([`State::by_row`]).
     fn m_row(&self, i: usize, x: &[f64], y: &[f64]) -> f64 {
-        let r = &self.rows;
-        let u: f64 = r.u[r.u_ptr[i]..r.u_ptr[i + 1]]
-            .iter()
-            .map(|&(j, v)| v * x[j])
-            .sum();
-        let phi: f64 = r.phi[r.phi_ptr[i]..r.phi_ptr[i + 1]]
-            .iter()
-            .map(|&(f, v)| v * y[f])
-            .sum();
-        u + phi
+        self.rows.m_row(i, x, y)
     }
 
     /// x over the current Z, put on the LCP rows (0 elsewhere).
@@ -218,32 +252,9 @@ impl State<'_> {
         out
     }
 
-    /// M v over all rows, M = U - Phi^T K^-1 Phi applied without forming a column (one refined
-    /// solve with K), and per row the sum of the magnitudes of its terms,
-    /// |U_i| |v| + |Phi_i|^T |K^-1 Phi v| (the rounding scale of the product).
+    /// M v over all rows and the rounding scale of each ([`Rows::product`]).
     fn product(&self, v: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let r = &self.rows;
-        let mut f = vec![0.0; self.s.stiff.map.nfree];
-        for (i, &vi) in v.iter().enumerate().filter(|(_, &vi)| vi != 0.0) {
-            for &(dof, p) in &r.phi[r.phi_ptr[i]..r.phi_ptr[i + 1]] {
-                f[dof] += p * vi;
-            }
-        }
-        let y: Vec<f64> = self.s.stiff.solve(&f).iter().map(|x| -x).collect();
-        let terms = (0..self.m)
-            .map(|i| {
-                let u: f64 = r.u[r.u_ptr[i]..r.u_ptr[i + 1]]
-                    .iter()
-                    .map(|&(j, x)| (x * v[j]).abs())
-                    .sum();
-                let phi: f64 = r.phi[r.phi_ptr[i]..r.phi_ptr[i + 1]]
-                    .iter()
-                    .map(|&(dof, p)| (p * y[dof]).abs())
-                    .sum();
-                u + phi
-            })
-            .collect();
-        ((0..self.m).map(|i| self.m_row(i, v, &y)).collect(), terms)
+        self.rows.product(self.s, v)
     }
 
     /// B^-1 a, by basis row.

@@ -19,6 +19,7 @@ pub mod runs;
 use crate::report::figure::{draw_png, Figure, Series, SeriesStyle};
 use crate::report::format::write_atomic;
 use crate::scene::Scene;
+use crate::stepping::StepRecord;
 use runs::{Limit, RunResult, Study, Variant};
 use std::fmt::Write as _;
 use std::io::IsTerminal;
@@ -574,7 +575,7 @@ fn write_all(
 
     // Screening on the finest level fast completed, per increment.
     let mut sc = String::from(
-        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,bordered_passes,fallbacks,active,pivots,feasibility,tolerance,certified\n",
+        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,bordered_passes,interior_passes,interior_iterations,interior_unfactored,fallbacks,active,pivots,feasibility,tolerance,certified\n",
     );
     // `fast` runs the default settings.
     let tol = crate::stepping::SolverSettings::default().feasibility_tolerance;
@@ -588,7 +589,7 @@ fn write_all(
             for h in &r.result.history {
                 let _ = writeln!(
                     sc,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     st.id(),
                     r.level,
                     h.step,
@@ -598,6 +599,9 @@ fn write_all(
                     h.screened_out,
                     h.passes,
                     h.bordered_passes,
+                    h.interior_passes,
+                    h.interior_iterations,
+                    h.interior_unfactored,
                     h.fallbacks.len(),
                     h.active,
                     h.pivots,
@@ -713,7 +717,14 @@ fn write_all(
            only over the supernodes the entering column's nonzeros reach), and forms no \
            column of M (the \
            covering vector and the certificate's q + M z are products with M, one solve with K \
-           each): `lcp::lemke_bordered`). Below that \
+           each): `lcp::lemke_bordered`); from {interior} rows on, such an LCP starts Lemke \
+           from the set that a primal-dual interior-point iteration predicts (Mehrotra's \
+           predictor-corrector on the same LCP, each iteration one sparse Cholesky of K \
+           bordered by all the LCP's conditions with w / z added to U's diagonal, at most \
+           {interior_max} iterations; the set {{z_i U_ii > {ratio} w_i}}; `lcp::interior`), in \
+           the first pass and in a later one that added more than {repeat} of its rows, and from \
+           the warm start when the iteration did not converge or the set's M_ZZ does not factor: \
+           `pivots` counts Lemke's pivots, and the iterations are in `screening.csv`). Below that \
            (and in `paper`) Lemke stores only the \
            columns of B^-1 that are not unit vectors (those of the basic z's and z0), so a pivot \
            costs O(m s) for s stored columns; `pdas` = `fast` with \
@@ -778,6 +789,10 @@ fn write_all(
         pdas = runs::PDAS_ITERATIONS,
         bordered = crate::stepping::BORDERED_BASIS_FROM,
         refactor = crate::lcp::lemke_bordered::REFACTOR_CHANGES,
+        interior = crate::stepping::INTERIOR_PREDICTION_FROM,
+        interior_max = crate::lcp::interior::MAX_ITERATIONS,
+        ratio = crate::lcp::interior::RATIO,
+        repeat = crate::reduction::INTERIOR_REPEAT,
         ntol = newton.tolerance,
         nmax = newton.max_iterations,
         ncuts = newton.cuts,
@@ -1016,7 +1031,7 @@ fn write_all(
             st.id()
         );
     }
-    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `fallbacks` those of them handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
+    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `predicted` those of them whose Lemke started from the interior-point prediction, `IPM iterations` that prediction's iterations (one sparse Cholesky of the bordered matrix each, over all the passes that ran it; `interior_unfactored` in the CSV counts the predicted sets whose M_ZZ did not factor, after which Lemke started from the warm start), `fallbacks` the passes handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
     for r in &screen_rows {
         let _ = writeln!(
             md,
@@ -1025,11 +1040,11 @@ fn write_all(
             r.level,
             r.result.dofs
         );
-        let _ = writeln!(md, "| step | conditions | in LCP | columns of M formed | screened out | passes | on the bordered basis | fallbacks | active | pivots | feasibility | certified |\n|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| step | conditions | in LCP | columns of M formed | screened out | passes | on the bordered basis | predicted | IPM iterations | fallbacks | active | pivots | feasibility | certified |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for h in &r.result.history {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
                 h.step,
                 h.conditions,
                 h.in_lcp,
@@ -1037,6 +1052,8 @@ fn write_all(
                 h.screened_out,
                 h.passes,
                 h.bordered_passes,
+                h.interior_passes,
+                h.interior_iterations,
                 h.fallbacks.len(),
                 h.active,
                 h.pivots,
@@ -1074,18 +1091,23 @@ fn write_all(
            only remedy. Without it (`cuts` = 0, the LCP path's schedule alone) it stopped near \
            collapse on every footing level of the T10 mesh, graded toward the footing edge, and \
            never reached the footing's 0.5 % error.\n\
-         - {reach} every increment's Lemke path has about as many pivots as the plastic zone \
-           has active planes, and about as many as the time-resolved loading has changes of its \
-           active set (`path_events.csv`, above). With the dense inverse each pivot costs O(m s) (m conditions in \
-           the LCP, s basic multipliers, both growing with the plastic zone); with the bordered \
-           sparse basis, which the footing's larger LCPs use, it costs about one sparse solve \
-           with K bordered by the s basic conditions (a tie in its ratio test a few more), so \
-           `fast` stays above the physical limit, which pays one pair of triangular solves per \
-           active condition and increment in blocks ({footing_range} times it over the footing \
-           levels); on Hertz (a few dozen conditions) it is {hertz_range} times it (the limit's \
-           own time varies with the state of the machine about as much as the runs' do).\n\
+         - {reach} {collapse} Where Lemke walks from the last increment's set (below \
+           {interior} rows, in a later pass that added few rows, and where the prediction is no \
+           basis) its path has about as many pivots as the time-resolved loading has changes of \
+           its active set (`path_events.csv`, above). With the dense inverse each pivot costs \
+           O(m s) (m conditions in the LCP, s basic multipliers, both growing with the plastic \
+           zone); with the bordered sparse basis it costs about one sparse solve with K bordered \
+           by the s basic conditions (a tie in its ratio test a few more); an interior-point \
+           iteration costs one numeric sparse Cholesky of K bordered by all the LCP's conditions \
+           and two solves. The physical limit pays one pair of triangular solves per active \
+           condition and increment in blocks: `fast` is {footing_range} times it over the \
+           footing levels; on Hertz (a few dozen conditions, no prediction) it is {hertz_range} \
+           times it (the limit's own time varies with the state of the machine about as much as \
+           the runs' do).\n\
          - {slope_target}\n",
         reach = fast_reach(rows, skips),
+        collapse = fast_collapse(rows),
+        interior = crate::stepping::INTERIOR_PREDICTION_FROM,
         slope_target = slope_target(&limit_slopes, &slopes),
         footing_range = fast_over_limit(Study::Footing),
         hertz_range = fast_over_limit(Study::Hertz),
@@ -1109,16 +1131,15 @@ fn slope_target(limits: &[(Study, Fit, f64)], variants: &[(Study, Variant, Fit)]
         .find(|v| v.0 == Study::Footing && v.1 == Variant::Newton)
         .map_or(String::new(), |v| {
             format!(
-                " (`newton`, which factors a sparse tangent per iteration instead: {}, not the \
-                 same levels)",
+                " ({}, not the same levels)",
                 v.2.describe("the levels it completed")
             )
         });
     let bound = limit.all - gap;
     let verdict = if bound > SLOPE_TARGET {
         format!(
-            ": the targets \"within {LIMIT_FACTOR_TARGET}x of the limit\" and \"slope at most \
-             {SLOPE_TARGET}\" cannot both be met on these levels"
+            ": such a variant cannot meet the target \"slope at most {SLOPE_TARGET}\" on these \
+             levels, one that falls below the limit can"
         )
     } else {
         format!(", which does not exclude a slope of {SLOPE_TARGET} on these levels")
@@ -1129,12 +1150,61 @@ fn slope_target(limits: &[(Study, Fit, f64)], variants: &[(Study, Variant, Fit)]
          one solve, which grows with the dofs too. A variant between 1 and \
          {LIMIT_FACTOR_TARGET} times the limit on each of these levels has a least-squares \
          slope over them within {gap:.2} of the limit's (the steepest ratio that stays in that \
-         band at these dofs), so at least {bound:.2}{verdict}. Every Lemke variant pays at \
-         least one solve with K, or with K bordered by the basic conditions, per pivot, and its \
-         pivots grow with the active conditions as the load path's own changes do \
-         (`path_events.csv`); only a method whose work does not scale with the active set times \
-         a solve can grow more slowly{newton}.",
+         band at these dofs), so at least {bound:.2}{verdict}. A Lemke path from the last \
+         increment's set pays at least one solve with K, or with K bordered by the basic \
+         conditions, per pivot, and its pivots grow with the active conditions as the load \
+         path's own changes do (`path_events.csv`): such paths keep a variant above the limit. \
+         `fast`'s interior-point prediction replaces most of them by a few dozen sparse \
+         factorizations of the bordered matrix per increment, whose cost does not scale with \
+         the active set times a solve, except where its set is no basis (at collapse, above); \
+         `newton` factors a sparse tangent per iteration instead{newton}.",
         limit.describe("all levels")
+    )
+}
+
+/// Where the finest completed `fast` footing run spent its pivots: over the run, and in the
+/// increment with the most of them, with the passes that started from the interior-point
+/// prediction in each.
+fn fast_collapse(rows: &[Row]) -> String {
+    let Some(r) = rows
+        .iter()
+        .filter(|r| r.study == Study::Footing && r.variant == Variant::Fast)
+        .filter(|r| r.result.failure.is_none())
+        .max_by_key(|r| r.level)
+    else {
+        return String::new();
+    };
+    let h = &r.result.history;
+    let sum = |f: fn(&StepRecord) -> usize| h.iter().map(f).sum::<usize>();
+    let Some(top) = h.iter().max_by_key(|x| x.pivots) else {
+        return String::new();
+    };
+    format!(
+        "On its finest completed level ({} dofs) `fast` made {} pivots and {} interior-point \
+         iterations, and {} of its {} passes on the bordered basis started from the predicted \
+         set ({} predicted sets did not factor); step {} alone made {} of the pivots ({:.0} %), \
+         with {} of its {} passes started from the prediction and {} predicted sets that did \
+         not factor.{}",
+        r.result.dofs,
+        sum(|x| x.pivots),
+        sum(|x| x.interior_iterations),
+        sum(|x| x.interior_passes),
+        sum(|x| x.bordered_passes),
+        sum(|x| x.interior_unfactored),
+        top.step,
+        top.pivots,
+        100.0 * top.pivots as f64 / sum(|x| x.pivots).max(1) as f64,
+        top.interior_passes,
+        top.passes,
+        top.interior_unfactored,
+        if top.interior_unfactored > 0 {
+            " There the plastic flow is a mechanism whose multipliers are not unique (the \
+             increment into collapse): the interior point ends inside their set, that set's \
+             M_ZZ is singular, and Lemke walks from the last increment's set as it does without \
+             the prediction."
+        } else {
+            ""
+        }
     )
 }
 
@@ -1191,7 +1261,7 @@ fn fast_reach(rows: &[Row], skips: &[Skip]) -> String {
     match finest {
         Some((dofs, wall)) if dofs == study_finest => format!(
             "`fast` finishes the footing's finest level ({dofs} free dofs) in {wall:.0} s (its \
-             budget is {FAST_BUDGET_S} s), but"
+             budget is {FAST_BUDGET_S} s)."
         ),
         Some((dofs, _)) => {
             // Why the next level has no completed run: its skip, or the run that stopped.
@@ -1208,16 +1278,16 @@ fn fast_reach(rows: &[Row], skips: &[Skip]) -> String {
                  ({study_finest} dofs"
             );
             match (stopped, skip) {
-                (Some((d, f)), _) => format!("{head}): its run on {d} dofs stopped ({f}):"),
+                (Some((d, f)), _) => format!("{head}): its run on {d} dofs stopped ({f})."),
                 (None, Some(k)) if k.reason.starts_with("predicted") => format!(
                     "{head}, in `skipped.csv`), whose predicted time was over the \
-                     {FAST_BUDGET_S} s budget:"
+                     {FAST_BUDGET_S} s budget."
                 ),
-                (None, Some(k)) => format!("{head}, in `skipped.csv`: {}):", k.reason),
-                (None, None) => format!("{head}), which it did not run:"),
+                (None, Some(k)) => format!("{head}, in `skipped.csv`: {}).", k.reason),
+                (None, None) => format!("{head}), which it did not run."),
             }
         }
-        None => "`fast` finished no footing level:".to_string(),
+        None => "`fast` finished no footing level.".to_string(),
     }
 }
 
@@ -1356,9 +1426,9 @@ mod tests {
         assert!(loglog_slope(&x, &straight) < bound);
     }
 
-    /// The verdict on the two targets follows the bound: excluded when the limit's slope less the
-    /// band's steepest ratio is above the slope target, not excluded otherwise; each slope names
-    /// the dofs it spans.
+    /// The verdict on a variant within the limit's band follows the bound: the slope target is
+    /// excluded when the limit's slope less the band's steepest ratio is above it, not excluded
+    /// otherwise; each slope names the dofs it spans.
     #[test]
     fn slope_target_says_whether_the_targets_exclude_each_other() {
         let fit = |all, fine, dofs| Fit { all, fine, dofs };
@@ -1369,8 +1439,11 @@ mod tests {
         )];
         let limit = fit(2.12, 1.97, [100.0, 800.0, 3200.0]);
         let steep = slope_target(&[(Study::Footing, limit, 0.31)], &newton);
-        assert!(steep.contains("so at least 1.81: the targets"), "{steep}");
-        assert!(steep.contains("cannot both be met"), "{steep}");
+        assert!(
+            steep.contains("so at least 1.81: such a variant"),
+            "{steep}"
+        );
+        assert!(steep.contains("cannot meet the target"), "{steep}");
         assert!(
             steep.contains("with slope 2.12 over all levels (100 to 3200 dofs), 1.97 over the finest three (800 to 3200)"),
             "{steep}"
@@ -1430,7 +1503,7 @@ mod tests {
         let predicted = fast_reach(&rows, &[fast_skip(200, "predicted 3637 s (> budget)")]);
         assert_eq!(
             predicted,
-            format!("{head}, in `skipped.csv`), whose predicted time was over the 3600 s budget:")
+            format!("{head}, in `skipped.csv`), whose predicted time was over the 3600 s budget.")
         );
         let cascade = fast_reach(
             &rows,
@@ -1438,12 +1511,12 @@ mod tests {
         );
         assert_eq!(
             cascade,
-            format!("{head}, in `skipped.csv`: a coarser level was skipped (time)):")
+            format!("{head}, in `skipped.csv`: a coarser level was skipped (time)).")
         );
         let stopped = fast_reach(&[fast_row(100, None), fast_row(200, Some("ray"))], &[]);
         assert_eq!(
             stopped,
-            format!("{head}): its run on 200 dofs stopped (ray):")
+            format!("{head}): its run on 200 dofs stopped (ray).")
         );
     }
 }

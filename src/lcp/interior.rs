@@ -1,0 +1,201 @@
+//! A primal-dual interior-point iteration (Mehrotra's predictor-corrector) for the reduced LCP
+//! w = q + M z, z >= 0, w >= 0, z . w = 0 of a symmetric condition system (M = U - Phi^T K^-1
+//! Phi positive semidefinite: associated flow, frictionless contact), used as a PREDICTOR of
+//! the active set for Lemke on the bordered basis ([`super::lemke_bordered`]): the answer is
+//! always Lemke's, certified, whether the predictor converged or not.
+//!
+//! Each iteration keeps z > 0, w > 0 and the residual r = w - M z - q, and solves the Newton
+//! equations of w - M z - q = 0, z_i w_i = sigma mu:
+//!
+//! ```text
+//! dw - M dz = -r,  w dz + z dw = sigma mu - z w   =>   (M + D) dz = g,  dw = g - D dz - r
+//! g = (sigma mu - z w) / z + r,  D = diag(w / z)
+//! ```
+//!
+//! M + D is the Schur complement of K in [[K, Phi], [Phi^T, U + D]], so each iteration is one
+//! sparse Cholesky of that bordered matrix ([`Bordered::with_diagonal`]) and two solves with it
+//! (the affine step, sigma = 0, then the corrector with sigma = (mu_aff / mu)^3 and the affine
+//! step's z w term), and forms no column of M. A step of length alpha scales r by 1 - alpha
+//! exactly, so r costs one product with M, at the start. The predicted set is
+//! { i : z_i U_ii > [`RATIO`] w_i }: U_ii (the condition's own stiffness, its scale) makes the
+//! rule invariant under a scaling of one condition.
+
+use super::bordered::{Bordered, BorderedError};
+use super::lemke_bordered::{Rows, Structure};
+
+/// The iteration stops when the mean complementarity z . w / m and the residual |r|_inf have
+/// both fallen by this factor from their starting values.
+pub const REDUCTION: f64 = 1e-10;
+
+/// A condition is predicted active when z_i U_ii > RATIO w_i. At the end of the central path a
+/// strictly complementary pair has z_i U_ii / w_i of order 1 / mu, a degenerate one (z_i = w_i
+/// = 0 at the solution) of order 1: leaving those out keeps their w basic at 0, which is
+/// feasible, and keeps M_ZZ of the predicted set from holding dependent planes. Measured on
+/// footing level 6 (6,023 dofs): with 1 instead of 100 the predicted sets failed to factor
+/// and Lemke made 1,968 pivots against 2,075, in 20.1 s against 13.5 s.
+pub const RATIO: f64 = 100.0;
+
+/// Most iterations of one prediction (the footing's LCPs up to 35,000 rows converged in 15 to
+/// 29).
+pub const MAX_ITERATIONS: usize = 50;
+
+/// Fraction of the step to the boundary of z, w > 0 that is taken.
+const STEP_FRACTION: f64 = 0.995;
+
+/// What the predictor did.
+#[derive(Debug, Clone)]
+pub struct InteriorInfo {
+    /// Iterations (factorizations) performed.
+    pub iterations: usize,
+    /// Both reductions of [`REDUCTION`] were reached.
+    pub converged: bool,
+    /// The predicted active set (one flag per LCP row).
+    pub active: Vec<bool>,
+}
+
+/// Runs at most `max_iterations` interior-point iterations on the LCP of `s` with vector `q`
+/// (from z = tau / U_ii, w = tau, tau = |q|_inf), Err if a bordered matrix cannot be factored.
+pub fn predict_active_set(
+    s: &Structure,
+    q: &[f64],
+    max_iterations: usize,
+) -> Result<InteriorInfo, BorderedError> {
+    let m = q.len();
+    let mut row_of = vec![usize::MAX; s.cs.len()];
+    for (i, &c) in s.incl.iter().enumerate() {
+        row_of[c] = i;
+    }
+    let rows = Rows::new(s, &row_of);
+    let scale: Vec<f64> = s
+        .incl
+        .iter()
+        .map(|&c| {
+            let u = s.cs.u_entry(s.block_of, c, c);
+            if u > 0.0 && u.is_finite() {
+                u
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let tau = q.iter().fold(f64::MIN_POSITIVE, |a, x| a.max(x.abs()));
+    let mut z: Vec<f64> = scale.iter().map(|u| tau / u).collect();
+    let mut w = vec![tau; m];
+    let mz = rows.product(s, &z).0;
+    let mut r: Vec<f64> = (0..m).map(|i| w[i] - mz[i] - q[i]).collect();
+    let norm = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let mean = |z: &[f64], w: &[f64]| z.iter().zip(w).map(|(a, b)| a * b).sum::<f64>() / m as f64;
+    let (mu0, r0) = (mean(&z, &w), norm(&r));
+    let mut iterations = 0;
+    let mut converged = false;
+    let mut factor: Option<Bordered> = None;
+    while iterations < max_iterations {
+        let mu = mean(&z, &w);
+        if mu <= REDUCTION * mu0 && norm(&r) <= REDUCTION * r0 {
+            converged = true;
+            break;
+        }
+        iterations += 1;
+        let d: Vec<f64> = w.iter().zip(&z).map(|(w, z)| w / z).collect();
+        match &mut factor {
+            None => {
+                factor = Some(Bordered::with_diagonal(
+                    s.stiff, s.cs, s.block_of, s.incl, &d,
+                )?)
+            }
+            Some(a) => a.set_diagonal(&d)?,
+        }
+        let a = factor.as_ref().expect("factored above");
+        let direction = |g: Vec<f64>| {
+            let dz = a.solve_conditions(&g);
+            let dw: Vec<f64> = (0..m).map(|i| g[i] - d[i] * dz[i] - r[i]).collect();
+            (dz, dw)
+        };
+        // The affine step (sigma = 0): g = -w + r.
+        let (dza, dwa) = direction((0..m).map(|i| r[i] - w[i]).collect());
+        let alpha = step_to_boundary(&z, &dza, &w, &dwa).min(1.0);
+        let mu_aff = (0..m)
+            .map(|i| (z[i] + alpha * dza[i]) * (w[i] + alpha * dwa[i]))
+            .sum::<f64>()
+            / m as f64;
+        let sigma = (mu_aff / mu).powi(3);
+        let (dz, dw) = direction(
+            (0..m)
+                .map(|i| (sigma * mu - z[i] * w[i] - dza[i] * dwa[i]) / z[i] + r[i])
+                .collect(),
+        );
+        let alpha = (STEP_FRACTION * step_to_boundary(&z, &dz, &w, &dw)).min(1.0);
+        for i in 0..m {
+            z[i] += alpha * dz[i];
+            w[i] += alpha * dw[i];
+            r[i] *= 1.0 - alpha;
+        }
+    }
+    Ok(InteriorInfo {
+        iterations,
+        converged,
+        active: (0..m).map(|i| z[i] * scale[i] > RATIO * w[i]).collect(),
+    })
+}
+
+/// The largest alpha (at most 1 / STEP_FRACTION, so that a full step is possible) with
+/// z + alpha dz >= 0 and w + alpha dw >= 0.
+fn step_to_boundary(z: &[f64], dz: &[f64], w: &[f64], dw: &[f64]) -> f64 {
+    z.iter()
+        .zip(dz)
+        .chain(w.iter().zip(dw))
+        .filter(|(_, &d)| d < 0.0)
+        .fold(1.0 / STEP_FRACTION, |a, (&x, &d)| a.min(-x / d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assembly::{Conditions, Stiffness};
+    use crate::lcp::bordered::{chain, lattice};
+    use crate::lcp::lemke_bordered::solve_lemke_bordered;
+    use crate::lcp::LemkeSettings;
+
+    /// The predicted set is the set z > 0 of Lemke's solution (from the cold start), and Lemke
+    /// started from it makes no pivot: its basis is feasible at once.
+    fn assert_predicts(stiff: &Stiffness, cs: &Conditions, q: &[f64]) {
+        let incl: Vec<usize> = (0..cs.len()).collect();
+        let block_of = cs.block_index();
+        let s = Structure {
+            stiff,
+            cs,
+            incl: &incl,
+            block_of: &block_of,
+        };
+        let settings = LemkeSettings::default();
+        let cold = solve_lemke_bordered(&s, q, &settings, &vec![false; q.len()]).unwrap();
+        let info = predict_active_set(&s, q, MAX_ITERATIONS).unwrap();
+        assert!(info.converged, "{q:?}: {} iterations", info.iterations);
+        let solved: Vec<bool> = cold.z.iter().map(|&z| z > 0.0).collect();
+        assert_eq!(info.active, solved, "{q:?}: z {:?}, w {:?}", cold.z, cold.w);
+        let warm = solve_lemke_bordered(&s, q, &settings, &info.active).unwrap();
+        assert_eq!(warm.pivots, 0, "{q:?}");
+    }
+
+    #[test]
+    fn predicts_lemkes_active_set_on_a_chain() {
+        let (stiff, cs) = chain();
+        for q in [[-1.0, -2.0, 0.5, -0.3], [2.0, -0.5, -4.0, 1.0], [-1.0; 4]] {
+            assert_predicts(&stiff, &cs, &q);
+        }
+    }
+
+    #[test]
+    fn predicts_lemkes_active_set_on_a_lattice() {
+        let (stiff, cs) = lattice();
+        let q = [-1.0, 0.5, -2.0, -0.3, 0.2, -1.5, -0.7, -0.1, 1.0, -2.5];
+        assert_predicts(&stiff, &cs, &q);
+    }
+
+    /// With q >= 0 the solution is z = 0: nothing is predicted active.
+    #[test]
+    fn predicts_nothing_when_q_is_feasible() {
+        let (stiff, cs) = lattice();
+        assert_predicts(&stiff, &cs, &[1.0; 10]);
+    }
+}
