@@ -13,7 +13,7 @@
 
 use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
 use crate::lcp::interior::{predict_active_set, MAX_ITERATIONS};
-use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, FallbackReason, Structure};
+use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, Structure};
 use crate::lcp::{
     restart_on_ray, solve_lemke_continued, solve_lemke_warm, Columns, LazyColumns, Lcp,
     LcpSolution, LcpStatus, LcpView, LemkeSettings, RayReport,
@@ -54,11 +54,13 @@ pub struct ReducedSolution {
 pub struct InteriorUse {
     /// Its iterations (one factorization of the bordered matrix each; 0: not run).
     pub iterations: usize,
-    /// Lemke started from the predicted set: the iteration converged and the set's M_ZZ
-    /// factored (else Lemke started from the guess).
+    /// Lemke's answer is the one from the predicted set: the iteration converged, and from its
+    /// set Lemke ended in a certified solution (else Lemke started from the guess).
     pub used: bool,
-    /// The iteration converged but its set's M_ZZ did not factor.
-    pub unfactored: bool,
+    /// The iteration converged, but its set's M_ZZ did not factor or Lemke's path from it
+    /// ended other than in a certified solution: Lemke started again from the guess (its
+    /// pivots from the set are counted).
+    pub dropped: bool,
 }
 
 /// A later screening pass runs the interior-point prediction again only when it added more
@@ -206,8 +208,9 @@ impl ColumnCache {
 /// On the bordered basis, an LCP of at least `strategy.interior_from` rows starts Lemke from
 /// the set that the interior-point iteration predicts ([`crate::lcp::interior`]) instead of
 /// `guess`: in the first pass, and in a later one that added more than [`INTERIOR_REPEAT`] of
-/// its rows; when the iteration does not converge, or its set's M_ZZ does not factor, Lemke
-/// starts from `guess` ([`ReducedSolution::interior`] records which).
+/// its rows; when the iteration does not converge Lemke starts from `guess`, and when the set's
+/// M_ZZ does not factor or Lemke's path from it ends other than in a certified solution, Lemke
+/// starts again from `guess` ([`ReducedSolution::interior`] records which).
 ///
 /// `keep_problem`: return the LCP with M in full in [`ReducedSolution::problem`].
 #[allow(clippy::too_many_arguments)]
@@ -338,17 +341,28 @@ pub fn solve_increment(
             crate::lcp::pdas::solve_pdas_lemke(&dense, settings, Some(guess), iterations).0
         }
         _ if bordered => {
-            match solve_lemke_bordered(&structure, &qz, settings, &start).or_else(|f| {
-                match f.reason {
-                    // A predicted set whose M_ZZ does not factor: Lemke starts from the guess.
-                    FallbackReason::Factor(_) if interior.used && f.pivots == 0 => {
-                        interior.used = false;
-                        interior.unfactored = true;
-                        solve_lemke_bordered(&structure, &qz, settings, guess)
+            let from_start = solve_lemke_bordered(&structure, &qz, settings, &start);
+            // A predicted set whose M_ZZ does not factor, or whose path ends other than in a
+            // certified solution: Lemke starts again from the guess, as without the
+            // prediction, and the pivots spent are counted.
+            let solved = match from_start {
+                Err(f) if interior.used => {
+                    interior.used = false;
+                    interior.dropped = true;
+                    match solve_lemke_bordered(&structure, &qz, settings, guess) {
+                        Ok(mut sol) => {
+                            sol.pivots += f.pivots;
+                            Ok(sol)
+                        }
+                        Err(mut g) => {
+                            g.pivots += f.pivots;
+                            Err(g)
+                        }
                     }
-                    _ => Err(f),
                 }
-            }) {
+                other => other,
+            };
+            match solved {
                 Ok(sol) => sol,
                 Err(f) => {
                     cache.borrow_mut().prepare(stiff, cs, incl);

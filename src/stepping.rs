@@ -87,7 +87,8 @@ pub struct SolverSettings {
     /// [`crate::lcp::interior::MAX_ITERATIONS`]; again in a later pass only after
     /// [`crate::reduction::INTERIOR_REPEAT`]); None: off, the warm start alone. Only a
     /// predictor: Lemke still solves and certifies every increment, from the predicted set when
-    /// the iteration converged and the set's M_ZZ factors, else from the warm start.
+    /// the iteration converged, and again from the warm start when that set's M_ZZ does not
+    /// factor or the path from it ends other than in a certified solution.
     pub interior_prediction_from: Option<usize>,
     /// How many of a point's violated conditions enter the LCP per pass (the most violated ones;
     /// a polygon vertex needs two). The others are checked after the solve.
@@ -189,9 +190,10 @@ pub struct StepRecord {
     /// The prediction's iterations (one factorization of the bordered matrix each), summed
     /// over all the passes that ran it.
     pub interior_iterations: usize,
-    /// Passes whose predicted set (the iteration converged) did not factor as Lemke's basis,
-    /// so that Lemke started from the warm start.
-    pub interior_unfactored: usize,
+    /// Passes whose predicted set (the iteration converged) was dropped: its M_ZZ did not
+    /// factor as Lemke's basis, or Lemke's path from it ended other than in a certified
+    /// solution, and Lemke started again from the warm start.
+    pub interior_dropped: usize,
     /// Per pass whose bordered solve handed its LCP to the dense path: the pass, the pivots it
     /// had spent and why ([`crate::lcp::lemke_bordered::Fallback`]).
     pub fallbacks: Vec<String>,
@@ -540,7 +542,7 @@ impl Analysis {
         let mut restarts = 0;
         let mut passes = 0;
         let mut bordered_passes = 0;
-        let (mut interior_passes, mut interior_iterations, mut interior_unfactored) = (0, 0, 0);
+        let (mut interior_passes, mut interior_iterations, mut interior_dropped) = (0, 0, 0);
         let mut fallbacks = Vec::new();
         let mut previous: Option<(Vec<usize>, crate::reduction::ReducedSolution)> = None;
         loop {
@@ -583,7 +585,7 @@ impl Analysis {
             bordered_passes += usize::from(sol.bordered);
             interior_passes += usize::from(sol.interior.used);
             interior_iterations += sol.interior.iterations;
-            interior_unfactored += usize::from(sol.interior.unfactored);
+            interior_dropped += usize::from(sol.interior.dropped);
             if let Some(f) = &sol.fallback {
                 fallbacks.push(format!("pass {passes}: {f}"));
             }
@@ -602,7 +604,7 @@ impl Analysis {
                 bordered_passes,
                 interior_passes,
                 interior_iterations,
-                interior_unfactored,
+                interior_dropped,
                 fallbacks: fallbacks.clone(),
                 equilibrium: sol.equilibrium,
                 complementarity: sol.lcp.certificate.complementarity,

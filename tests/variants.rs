@@ -100,7 +100,7 @@ fn fast_gives_the_paper_variants_displacements_and_stresses() {
 /// (`interior_prediction_from` = 0; the default from 2,000 rows): the same answers, and the
 /// prediction was Lemke's start in most of the passes (it runs in the first pass and in a later
 /// one that added more than 0.5 % of its rows, and is dropped only when its set does not
-/// factor).
+/// factor or Lemke's path from it does not end in a certified solution).
 #[test]
 fn the_bordered_basis_gives_the_paper_variants_displacements_and_stresses() {
     for s in [0.25, 0.5] {

@@ -31,8 +31,9 @@ pub const REDUCTION: f64 = 1e-10;
 /// strictly complementary pair has z_i U_ii / w_i of order 1 / mu, a degenerate one (z_i = w_i
 /// = 0 at the solution) of order 1: leaving those out keeps their w basic at 0, which is
 /// feasible, and keeps M_ZZ of the predicted set from holding dependent planes. Measured on
-/// footing level 6 (6,023 dofs): with 1 instead of 100 the predicted sets failed to factor
-/// and Lemke made 1,968 pivots against 2,075, in 20.1 s against 13.5 s.
+/// footing level 7 (11,846 dofs; a throwaway driver, the two runs at the same time): with 1
+/// instead of 100, four predicted sets did not factor (none with 100) and Lemke made 8,378
+/// pivots against 3,114, in 45.5 s against 28.5 s.
 pub const RATIO: f64 = 100.0;
 
 /// Most iterations of one prediction (the footing's LCPs up to 35,000 rows converged in 15 to
@@ -61,6 +62,13 @@ pub fn predict_active_set(
     max_iterations: usize,
 ) -> Result<InteriorInfo, BorderedError> {
     let m = q.len();
+    if m == 0 {
+        return Ok(InteriorInfo {
+            iterations: 0,
+            converged: true,
+            active: Vec::new(),
+        });
+    }
     let mut row_of = vec![usize::MAX; s.cs.len()];
     for (i, &c) in s.incl.iter().enumerate() {
         row_of[c] = i;
@@ -190,6 +198,21 @@ mod tests {
         let (stiff, cs) = lattice();
         let q = [-1.0, 0.5, -2.0, -0.3, 0.2, -1.5, -0.7, -0.1, 1.0, -2.5];
         assert_predicts(&stiff, &cs, &q);
+    }
+
+    /// An LCP without rows needs no iteration (nor a factorization of K alone).
+    #[test]
+    fn an_empty_lcp_is_predicted_at_once() {
+        let (stiff, cs) = chain();
+        let block_of = cs.block_index();
+        let s = Structure {
+            stiff: &stiff,
+            cs: &cs,
+            incl: &[],
+            block_of: &block_of,
+        };
+        let info = predict_active_set(&s, &[], MAX_ITERATIONS).unwrap();
+        assert!(info.converged && info.iterations == 0 && info.active.is_empty());
     }
 
     /// With q >= 0 the solution is z = 0: nothing is predicted active.

@@ -575,7 +575,7 @@ fn write_all(
 
     // Screening on the finest level fast completed, per increment.
     let mut sc = String::from(
-        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,bordered_passes,interior_passes,interior_iterations,interior_unfactored,fallbacks,active,pivots,feasibility,tolerance,certified\n",
+        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,bordered_passes,interior_passes,interior_iterations,interior_dropped,fallbacks,active,pivots,feasibility,tolerance,certified\n",
     );
     // `fast` runs the default settings.
     let tol = crate::stepping::SolverSettings::default().feasibility_tolerance;
@@ -601,7 +601,7 @@ fn write_all(
                     h.bordered_passes,
                     h.interior_passes,
                     h.interior_iterations,
-                    h.interior_unfactored,
+                    h.interior_dropped,
                     h.fallbacks.len(),
                     h.active,
                     h.pivots,
@@ -1031,7 +1031,7 @@ fn write_all(
             st.id()
         );
     }
-    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `predicted` those of them whose Lemke started from the interior-point prediction, `IPM iterations` that prediction's iterations (one sparse Cholesky of the bordered matrix each, over all the passes that ran it; `interior_unfactored` in the CSV counts the predicted sets whose M_ZZ did not factor, after which Lemke started from the warm start), `fallbacks` the passes handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
+    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `predicted` those of them whose Lemke started from the interior-point prediction, `IPM iterations` that prediction's iterations (one sparse Cholesky of the bordered matrix each, over all the passes that ran it; `interior_dropped` in the CSV counts the predicted sets that were dropped, their M_ZZ not factoring or Lemke's path from them ending other than in a certified solution, after which Lemke started again from the warm start), `fallbacks` the passes handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
     for r in &screen_rows {
         let _ = writeln!(
             md,
@@ -1181,27 +1181,28 @@ fn fast_collapse(rows: &[Row]) -> String {
     };
     format!(
         "On its finest completed level ({} dofs) `fast` made {} pivots and {} interior-point \
-         iterations, and {} of its {} passes on the bordered basis started from the predicted \
-         set ({} predicted sets did not factor); step {} alone made {} of the pivots ({:.0} %), \
-         with {} of its {} passes started from the prediction and {} predicted sets that did \
-         not factor.{}",
+         iterations, and {} of its {} passes on the bordered basis were answered from the \
+         predicted set ({} predicted sets dropped); step {} alone made {} of the pivots \
+         ({:.0} %), with {} of its {} passes answered from the prediction and {} predicted sets \
+         dropped.{}",
         r.result.dofs,
         sum(|x| x.pivots),
         sum(|x| x.interior_iterations),
         sum(|x| x.interior_passes),
         sum(|x| x.bordered_passes),
-        sum(|x| x.interior_unfactored),
+        sum(|x| x.interior_dropped),
         top.step,
         top.pivots,
         100.0 * top.pivots as f64 / sum(|x| x.pivots).max(1) as f64,
         top.interior_passes,
         top.passes,
-        top.interior_unfactored,
-        if top.interior_unfactored > 0 {
+        top.interior_dropped,
+        if top.interior_dropped > 0 {
             " There the plastic flow is a mechanism whose multipliers are not unique (the \
-             increment into collapse): the interior point ends inside their set, that set's \
-             M_ZZ is singular, and Lemke walks from the last increment's set as it does without \
-             the prediction."
+             increment into collapse): the interior point ends inside their set, which is then \
+             no basis (its M_ZZ is singular, or near enough that the path from it does not end \
+             in a certified solution), and Lemke walks again from the last increment's set as \
+             it does without the prediction."
         } else {
             ""
         }
