@@ -494,6 +494,64 @@ mod tests {
         assert!(close(&solved, [0.0, -1.0]), "{solved:?}");
     }
 
+    /// Two identical conditions on dof 0 of [`stiffness`] (k = 1: K^-1 = [[1, 1], [1, 2]]),
+    /// Phi = C^T = e0 and U = [[10, 10], [10, 10]], so M = U - Phi^T K^-1 Phi = 9 in every
+    /// entry: positive semidefinite and singular. With d = -9 and no load, w = -9 + 9 (z1 + z2):
+    /// every z >= 0 with z1 + z2 = 1 solves it. The interior point ends at the centre of that
+    /// set, z1 = z2 = 1/2, so both conditions are predicted active, and that set's M_ZZ is
+    /// singular (A_Z's second pivot is 10 - 10 * 10 / 10 = 0): the prediction is dropped and
+    /// Lemke, started again from the guess, ends at a vertex of the set, certified.
+    #[test]
+    fn a_predicted_set_that_is_no_basis_is_dropped() {
+        let stiff = stiffness(1.0);
+        let mut cs = Conditions::default();
+        cs.push_block(
+            0,
+            &[0],
+            |_, _| 1.0,
+            |_, _| 1.0,
+            vec![10.0; 4],
+            &[-9.0, -9.0],
+            &[0.0, 0.0],
+        );
+        let settings = LemkeSettings::default();
+        let strategy = LcpStrategy {
+            lemke: &settings,
+            predictor_iterations: 0,
+            interior_from: Some(0),
+            restarts: 0,
+            lazy_columns: true,
+            bordered_from: Some(0),
+        };
+        let sol = solve_increment(
+            &stiff,
+            &[0.0; 2],
+            &cs,
+            &[0, 1],
+            &[false, false],
+            strategy,
+            &mut ColumnCache::default(),
+            None,
+            false,
+            1.0,
+        );
+        assert!(sol.bordered && sol.fallback.is_none());
+        assert!(
+            sol.interior.iterations > 0 && sol.interior.dropped && !sol.interior.used,
+            "{:?}",
+            sol.interior
+        );
+        assert_eq!(sol.lcp.status, LcpStatus::Solved);
+        assert!(
+            sol.lcp.certificate.holds(1e-12),
+            "{:?}",
+            sol.lcp.certificate
+        );
+        let total = sol.dl[0] + sol.dl[1];
+        assert!((total - 1.0).abs() < 1e-12, "{:?}", sol.dl);
+        assert!(sol.dl.iter().any(|&l| l == 0.0), "a vertex: {:?}", sol.dl);
+    }
+
     /// An LCP without solution on the bordered basis: its ray hands the LCP to the dense path,
     /// whose ray is the answer, and the solution records that it fell back and why. Condition 3
     /// of [`crate::lcp::bordered::chain`] with U = 0 has M = -Phi^T K^-1 Phi = -1; d = -1 and no
