@@ -549,7 +549,7 @@ mod tests {
         );
         let total = sol.dl[0] + sol.dl[1];
         assert!((total - 1.0).abs() < 1e-12, "{:?}", sol.dl);
-        assert!(sol.dl.iter().any(|&l| l == 0.0), "a vertex: {:?}", sol.dl);
+        assert!(sol.dl.contains(&0.0), "a vertex: {:?}", sol.dl);
     }
 
     /// An LCP without solution on the bordered basis: its ray hands the LCP to the dense path,
