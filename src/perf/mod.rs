@@ -28,20 +28,21 @@ use std::time::Instant;
 
 /// Per-run time budget (s) of the comparison variants `paper` and `pdas`: a run predicted to
 /// take longer is skipped. It keeps their share of the study to a few minutes (`pdas` stops
-/// after the footing's level 5, 3,041 dofs: level 6 was predicted at 1,555 s in the committed
+/// after the footing's level 5, 3,041 dofs: level 6 was predicted at 827 s in the committed
 /// study).
 pub const BUDGET_S: f64 = 400.0;
 /// Per-run time budget (s) of `newton`, the conventional method of the issue's comparison, set
 /// so that it runs the footing up to the study's finest level (24,143 dofs, the issue's "at
 /// least 20,000"), since its tangents are reassembled on K's sparsity (before, level 6 alone
 /// took 326 to 362 s and level 7 was never run). Measured in the committed study: level 6
-/// 236 s; levels 7 and 8 ran 441 s and 1,192 s until they stopped, both at load factor 0.054
+/// 165 s; levels 7 and 8 ran 341 s and 1,059 s until they stopped, both at load factor 0.054
 /// (the iteration limit after the last halving, on the plateau).
 pub const NEWTON_BUDGET_S: f64 = 3600.0;
 /// Per-run time budget (s) of `fast`, the suite's own path, set so that its growth is measured
 /// beyond the comparison variants' levels, up to the footing's level 8 (24,143 dofs, the
 /// issue's "at least 20,000"). Measured in the committed study: level 7 (11,846 dofs) took
-/// 173 s and level 8 562 s (86 s and 535 s in the study before, the same solver code). Before the bordered basis, level 7 took 511 to 786 s over five
+/// 31.9 s and level 8 175 s, with the interior-point start (173 s and 562 s in the study
+/// before, without it). Before the bordered basis, level 7 took 511 to 786 s over five
 /// studies and level 8, predicted at 3,637 to 8,828 s from levels 6 and 7 (see `predict`), was
 /// skipped.
 pub const FAST_BUDGET_S: f64 = 3600.0;
