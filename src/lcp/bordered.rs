@@ -144,30 +144,21 @@ impl Bordered {
         Self::factor(stiff, cs, block_of, z, &[])
     }
 
-    /// A_Z with `diagonal[a]` added to U's diagonal entry of condition `z[a]`,
-    /// [[K, Phi_Z], [Phi_Z^T, U_ZZ + diag]], factored: its Schur complement is M_ZZ + diag, the
-    /// Newton matrix of an interior-point step ([`super::interior`]). The conditions must be
-    /// symmetric ([`check_symmetric`]).
-    pub fn with_diagonal(
-        stiff: &Stiffness,
-        cs: &Conditions,
-        block_of: &[usize],
-        z: &[usize],
-        diagonal: &[f64],
-    ) -> Result<Self, BorderedError> {
-        assert_eq!(diagonal.len(), z.len(), "one diagonal entry per condition");
-        Self::factor(stiff, cs, block_of, z, diagonal)
-    }
-
     /// [`Bordered::new`] for conditions already known to be symmetric ([`check_symmetric`]),
-    /// with `diagonal` (empty: none) as in [`Bordered::with_diagonal`].
-    fn factor(
+    /// with `diagonal[a]` added to U's diagonal entry of condition `z[a]` (empty: none):
+    /// [[K, Phi_Z], [Phi_Z^T, U_ZZ + diag]], whose Schur complement is M_ZZ + diag, the Newton
+    /// matrix of an interior-point step ([`super::interior`]).
+    pub(super) fn factor(
         stiff: &Stiffness,
         cs: &Conditions,
         block_of: &[usize],
         z: &[usize],
         diagonal: &[f64],
     ) -> Result<Self, BorderedError> {
+        assert!(
+            diagonal.is_empty() || diagonal.len() == z.len(),
+            "one diagonal entry per condition"
+        );
         let map = &stiff.map;
         let n = map.nfree;
         let size = n + z.len();
@@ -303,7 +294,7 @@ impl Bordered {
         Ok(b)
     }
 
-    /// Sets U_ZZ + diag as the condition block's diagonal (as [`Bordered::with_diagonal`]) and
+    /// Sets U_ZZ + diag as the condition block's diagonal (as [`Bordered::factor`]) and
     /// factors A_Z anew on the same symbolic factor.
     pub fn set_diagonal(&mut self, diagonal: &[f64]) -> Result<(), BorderedError> {
         assert_eq!(
@@ -392,13 +383,7 @@ impl Bordered {
     #[cfg(test)]
     pub fn solve(&self, r: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let size = self.a.nrows();
-        let x = self.solve_full(Mat::from_fn(size, 1, |i, _| {
-            if i < self.n {
-                0.0
-            } else {
-                r[i - self.n]
-            }
-        }));
+        let x = self.solve_full(self.on_conditions(r));
         let y = (0..self.n).map(|i| x[(i, 0)]).collect();
         let xz = (self.n..size).map(|i| x[(i, 0)]).collect();
         (xz, y)
@@ -412,19 +397,23 @@ impl Bordered {
         x + res
     }
 
-    /// x with (M_ZZ + diag) x = r (diag of [`Bordered::with_diagonal`], none for
-    /// [`Bordered::new`]), from the factor alone: one full forward and backward solve, no
-    /// refinement.
+    /// x with (M_ZZ + diag) x = r (diag of [`Bordered::factor`] or [`Bordered::set_diagonal`],
+    /// none for [`Bordered::new`]), from the factor alone: one full forward and backward solve,
+    /// no refinement.
     pub fn solve_conditions(&self, r: &[f64]) -> Vec<f64> {
-        let size = self.a.nrows();
-        let x = self.solve_unrefined(Mat::from_fn(size, 1, |i, _| {
+        let x = self.solve_unrefined(self.on_conditions(r));
+        (self.n..self.a.nrows()).map(|i| x[(i, 0)]).collect()
+    }
+
+    /// The right-hand side [0; r] of A_Z: 0 on the dofs, r on the conditions.
+    fn on_conditions(&self, r: &[f64]) -> Mat<f64> {
+        Mat::from_fn(self.a.nrows(), 1, |i, _| {
             if i < self.n {
                 0.0
             } else {
                 r[i - self.n]
             }
-        }));
-        (self.n..size).map(|i| x[(i, 0)]).collect()
+        })
     }
 
     /// A_Z^-1 rhs from the factor alone, by faer's full solve.
@@ -1121,8 +1110,8 @@ mod tests {
         let r = [1.0, -2.0, 0.5, 3.0];
         let mut expected = Mat::from_fn(4, 1, |i, _| r[i]);
         faer::linalg::solvers::Solve::solve_in_place(&m_plus_d.partial_piv_lu(), expected.as_mut());
-        let fresh = Bordered::with_diagonal(&stiff, &cs, &block_of, &z, &d).unwrap();
-        let mut reset = Bordered::with_diagonal(&stiff, &cs, &block_of, &z, &[7.0; 4]).unwrap();
+        let fresh = Bordered::factor(&stiff, &cs, &block_of, &z, &d).unwrap();
+        let mut reset = Bordered::factor(&stiff, &cs, &block_of, &z, &[7.0; 4]).unwrap();
         reset.set_diagonal(&d).unwrap();
         for (what, b) in [("fresh", &fresh), ("reset", &reset)] {
             let x = b.solve_conditions(&r);

@@ -13,7 +13,7 @@
 //! ```
 //!
 //! M + D is the Schur complement of K in [[K, Phi], [Phi^T, U + D]], so each iteration is one
-//! sparse Cholesky of that bordered matrix ([`Bordered::with_diagonal`]) and two solves with it
+//! sparse Cholesky of that bordered matrix ([`Bordered::factor`]) and two solves with it
 //! (the affine step, sigma = 0, then the corrector with sigma = (mu_aff / mu)^3 and the affine
 //! step's z w term), and forms no column of M. A step of length alpha scales r by 1 - alpha
 //! exactly, so r costs one product with M, at the start. The predicted set is
@@ -106,11 +106,7 @@ pub fn predict_active_set(
         iterations += 1;
         let d: Vec<f64> = w.iter().zip(&z).map(|(w, z)| w / z).collect();
         match &mut factor {
-            None => {
-                factor = Some(Bordered::with_diagonal(
-                    s.stiff, s.cs, s.block_of, s.incl, &d,
-                )?)
-            }
+            None => factor = Some(Bordered::factor(s.stiff, s.cs, s.block_of, s.incl, &d)?),
             Some(a) => a.set_diagonal(&d)?,
         }
         let a = factor.as_ref().expect("factored above");
@@ -161,27 +157,23 @@ mod tests {
     use super::*;
     use crate::assembly::{Conditions, Stiffness};
     use crate::lcp::bordered::{chain, lattice};
-    use crate::lcp::lemke_bordered::solve_lemke_bordered;
+    use crate::lcp::lemke_bordered::{on_all_rows, solve_lemke_bordered};
     use crate::lcp::LemkeSettings;
 
     /// The predicted set is the set z > 0 of Lemke's solution (from the cold start), and Lemke
     /// started from it makes no pivot: its basis is feasible at once.
     fn assert_predicts(stiff: &Stiffness, cs: &Conditions, q: &[f64]) {
-        let incl: Vec<usize> = (0..cs.len()).collect();
-        let block_of = cs.block_index();
-        let s = Structure {
-            stiff,
-            cs,
-            incl: &incl,
-            block_of: &block_of,
-        };
+        on_all_rows(stiff, cs, |s| assert_predicts_on(s, q));
+    }
+
+    fn assert_predicts_on(s: &Structure, q: &[f64]) {
         let settings = LemkeSettings::default();
-        let cold = solve_lemke_bordered(&s, q, &settings, &vec![false; q.len()]).unwrap();
-        let info = predict_active_set(&s, q, MAX_ITERATIONS).unwrap();
+        let cold = solve_lemke_bordered(s, q, &settings, &vec![false; q.len()]).unwrap();
+        let info = predict_active_set(s, q, MAX_ITERATIONS).unwrap();
         assert!(info.converged, "{q:?}: {} iterations", info.iterations);
         let solved: Vec<bool> = cold.z.iter().map(|&z| z > 0.0).collect();
         assert_eq!(info.active, solved, "{q:?}: z {:?}, w {:?}", cold.z, cold.w);
-        let warm = solve_lemke_bordered(&s, q, &settings, &info.active).unwrap();
+        let warm = solve_lemke_bordered(s, q, &settings, &info.active).unwrap();
         assert_eq!(warm.pivots, 0, "{q:?}");
     }
 

@@ -722,6 +722,23 @@ pub fn solve_lemke_bordered(
     }
 }
 
+/// `f` on the structure whose LCP rows are all of `cs`'s conditions in order (the tests' LCPs).
+#[cfg(test)]
+pub(crate) fn on_all_rows<T>(
+    stiff: &Stiffness,
+    cs: &Conditions,
+    f: impl FnOnce(&Structure) -> T,
+) -> T {
+    let incl: Vec<usize> = (0..cs.len()).collect();
+    let block_of = cs.block_index();
+    f(&Structure {
+        stiff,
+        cs,
+        incl: &incl,
+        block_of: &block_of,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -752,20 +769,16 @@ mod tests {
     /// [`dense_lcp`]: the same pivots, z and w (entries of order 0.1 to 10, so rounding of
     /// order 1e-15) and a certificate that holds; returns the pivots.
     fn assert_as_dense(stiff: &Stiffness, cs: &Conditions, q: &[f64], guess: &[bool]) -> usize {
-        let lcp = dense_lcp(stiff, cs, q);
-        let incl: Vec<usize> = (0..cs.len()).collect();
-        let block_of = cs.block_index();
-        let s = Structure {
-            stiff,
-            cs,
-            incl: &incl,
-            block_of: &block_of,
-        };
+        on_all_rows(stiff, cs, |s| assert_as_dense_on(s, q, guess))
+    }
+
+    fn assert_as_dense_on(s: &Structure, q: &[f64], guess: &[bool]) -> usize {
+        let lcp = dense_lcp(s.stiff, s.cs, q);
         assert!(s.is_symmetric());
         let settings = LemkeSettings::default();
         let at = format!("q {q:?} guess {guess:?}");
         let dense = solve_lemke_warm(&lcp, &settings, guess);
-        let sparse = solve_lemke_bordered(&s, q, &settings, guess)
+        let sparse = solve_lemke_bordered(s, q, &settings, guess)
             .unwrap_or_else(|f| panic!("{at}: no solution {f}"));
         assert_eq!(dense.status, LcpStatus::Solved, "{at}");
         assert_eq!(sparse.pivots, dense.pivots, "{at}");
