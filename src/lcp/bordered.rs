@@ -148,7 +148,7 @@ impl Bordered {
     /// with `diagonal[a]` added to U's diagonal entry of condition `z[a]` (empty: none):
     /// [[K, Phi_Z], [Phi_Z^T, U_ZZ + diag]], whose Schur complement is M_ZZ + diag, the Newton
     /// matrix of an interior-point step ([`super::interior`]).
-    pub(super) fn factor(
+    pub fn factor(
         stiff: &Stiffness,
         cs: &Conditions,
         block_of: &[usize],
