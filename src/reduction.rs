@@ -57,9 +57,9 @@ pub struct InteriorUse {
     /// Lemke's answer is the one from the predicted set: the iteration converged, and from its
     /// set Lemke ended in a certified solution (else Lemke started from the guess).
     pub used: bool,
-    /// The iteration converged, but its set's M_ZZ did not factor or Lemke's path from it
-    /// ended other than in a certified solution: Lemke started again from the guess (its
-    /// pivots from the set are counted).
+    /// A bordered matrix of the iteration did not factor, or the iteration converged but its
+    /// set's M_ZZ did not factor or Lemke's path from it ended other than in a certified
+    /// solution: Lemke started (again) from the guess (its pivots from the set are counted).
     pub dropped: bool,
 }
 
@@ -324,7 +324,10 @@ pub fn solve_increment(
                     guess.to_vec()
                 }
             }
-            Err(_) => guess.to_vec(),
+            Err(_) => {
+                interior.dropped = true;
+                guess.to_vec()
+            }
         }
     } else {
         guess.to_vec()

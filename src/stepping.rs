@@ -190,9 +190,10 @@ pub struct StepRecord {
     /// The prediction's iterations (one factorization of the bordered matrix each), summed
     /// over all the passes that ran it.
     pub interior_iterations: usize,
-    /// Passes whose predicted set (the iteration converged) was dropped: its M_ZZ did not
-    /// factor as Lemke's basis, or Lemke's path from it ended other than in a certified
-    /// solution, and Lemke started again from the warm start.
+    /// Passes whose prediction was dropped ([`crate::reduction::InteriorUse::dropped`]): a
+    /// bordered matrix of the iteration did not factor, or its set's M_ZZ did not factor as
+    /// Lemke's basis, or Lemke's path from it ended other than in a certified solution; Lemke
+    /// started (again) from the warm start.
     pub interior_dropped: usize,
     /// Per pass whose bordered solve handed its LCP to the dense path: the pass, the pivots it
     /// had spent and why ([`crate::lcp::lemke_bordered::Fallback`]).
