@@ -1032,7 +1032,7 @@ fn write_all(
             st.id()
         );
     }
-    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `predicted` those of them whose Lemke started from the interior-point prediction, `IPM iterations` that prediction's iterations (one sparse Cholesky of the bordered matrix each, over all the passes that ran it; `interior_dropped` in the CSV counts the predicted sets that were dropped, their M_ZZ not factoring or Lemke's path from them ending other than in a certified solution, after which Lemke started again from the warm start), `fallbacks` the passes handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
+    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `predicted` those of them whose Lemke started from the interior-point prediction, `IPM iterations` that prediction's iterations (one sparse Cholesky of the bordered matrix each, over all the passes that ran it; `interior_dropped` in the CSV counts the predictions that were dropped, a bordered matrix of the iteration or the predicted set's M_ZZ not factoring or Lemke's path from the set ending other than in a certified solution, after which Lemke started (again) from the warm start), `fallbacks` the passes handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
     for r in &screen_rows {
         let _ = writeln!(
             md,
@@ -1183,8 +1183,8 @@ fn fast_collapse(rows: &[Row]) -> String {
     format!(
         "On its finest completed level ({} dofs) `fast` made {} pivots and {} interior-point \
          iterations, and {} of its {} passes on the bordered basis were answered from the \
-         predicted set ({} predicted sets dropped); step {} alone made {} of the pivots \
-         ({:.0} %), with {} of its {} passes answered from the prediction and {} predicted sets \
+         predicted set ({} predictions dropped); step {} alone made {} of the pivots \
+         ({:.0} %), with {} of its {} passes answered from the prediction and {} predictions \
          dropped.{}",
         r.result.dofs,
         sum(|x| x.pivots),
