@@ -164,6 +164,27 @@ impl Point {
         &self.stress + &self.d * e
     }
 
+    /// The worst violation of the point's conditions by a state: max_a (a_a . s - k_a) / (|k_a| +
+    /// |a_a|_1 max(|s|_inf, `stress_scale`)) for a stress s and right-hand sides k (eq. 2 and 15,
+    /// on the stress they give, not on the increment's terms); None without a law.
+    pub fn condition_excess(
+        &self,
+        s: &DVector<f64>,
+        k: &DVector<f64>,
+        stress_scale: f64,
+    ) -> Option<f64> {
+        let law = self.law.as_ref()?;
+        let level = s.amax().max(stress_scale);
+        let f = &law.a * s - k;
+        Some(
+            f.iter()
+                .zip(law.a.row_iter())
+                .zip(k.iter())
+                .map(|((f, a), k)| f / (k.abs() + a.abs().sum() * level + f64::MIN_POSITIVE))
+                .fold(f64::NEG_INFINITY, worst),
+        )
+    }
+
     /// Applies the step: ds = D (B du - sum b dl), k += t dl, accumulated += dl.
     pub fn update(&mut self, du: &[f64], dl: Option<&DVector<f64>>) {
         self.stress = self.stress_after(du, dl);
@@ -193,6 +214,15 @@ impl Point {
         let sz = nu * (s[0] + s[1]);
         let slack = 1e-12 * (mean.abs() + r);
         Some(mean - r - slack <= sz && sz <= mean + r + slack)
+    }
+}
+
+/// The larger of two excesses, NaN if either is: a state that is NaN anywhere is no state.
+pub(crate) fn worst(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
     }
 }
 
@@ -288,5 +318,34 @@ mod tests {
         let mut p = p;
         p.update(&[0.5], Some(&DVector::from_element(1, 0.3)));
         assert!((p.stress[0] - 5.0).abs() < 1e-14);
+    }
+
+    /// A frictional contact (mu = 0.3, conditions P_t + mu P_n, -P_t + mu P_n, P_n <= 0) with
+    /// (P_t, P_n) = (2, -5) exceeds the first by 2 - 1.5 = 0.5, on |a|_1 = 1.3 times the larger
+    /// of |P|_inf = 5 and the scale: 0.5 / 6.5, and 0.5 / 13 on a scale of 10. A sticking state
+    /// (1, -5) has the worst condition 1 - 1.5 over 6.5 (a negative excess is slack), and a NaN
+    /// stress gives NaN, not the largest of the numbers.
+    #[test]
+    fn condition_excess_by_hand() {
+        let c = crate::contact::ContactElement {
+            dofs: (0, 1),
+            counterpart: crate::contact::Counterpart::Ground,
+            normal: [0.0, 1.0],
+            length: 1.0,
+            normal_stiffness: 1.0,
+            tangential_stiffness: 1.0,
+            friction: 0.3,
+            clearance: 0.0,
+            position: [0.0, 0.0],
+        }
+        .point(0);
+        let k = DVector::zeros(3);
+        let at = |s: [f64; 2], scale| c.condition_excess(&DVector::from_row_slice(&s), &k, scale);
+        let close = |a: Option<f64>, b: f64| (a.unwrap() - b).abs() <= 1e-15;
+        assert!(close(at([2.0, -5.0], 0.0), 0.5 / 6.5));
+        assert!(close(at([2.0, -5.0], 10.0), 0.5 / 13.0));
+        assert!(close(at([1.0, -5.0], 0.0), (1.0 - 1.5) / 6.5));
+        assert!(at([f64::NAN, -5.0], 0.0).unwrap().is_nan());
+        assert!(worst(1.0, f64::NAN).is_nan() && worst(f64::NAN, 1.0).is_nan());
     }
 }

@@ -40,6 +40,13 @@ pub const BORDERED_BASIS_FROM: usize = 500;
 /// screened in per pass (`screen_per_block` = 24, measured the same on level 7: 29.3 s).
 pub const INTERIOR_PREDICTION_FROM: usize = 2000;
 
+/// [`SolverSettings::state_tolerance`]: 1e-5 of the stress level. Measured (worst state excess
+/// of a certified increment): 2.8e-6 on the footing's increment into collapse (validation mesh,
+/// v at -2.8e-10 of its global scale), 9.1e-8 in the stress sweeps (an increment of 17 on a
+/// 210-point model), 9.3e-14 on random models 1-200; random model 353377 hid 0.033. Far below the yield polygons' facet resolution
+/// (1 - cos(pi / 24) = 8.6e-3).
+pub const STATE_TOLERANCE: f64 = 1e-5;
+
 /// How increments are solved. Defaults live here.
 #[derive(Debug, Clone)]
 pub struct SolverSettings {
@@ -129,6 +136,15 @@ pub struct SolverSettings {
     /// above round-off (1e-16 cond(K)), far below any physical effect; beyond it K is too
     /// ill-conditioned (e.g. a penalty stiffness far above the body's) to trust the step.
     pub equilibrium_tolerance: f64,
+    /// Largest condition excess of the state a certified increment ends in
+    /// ([`crate::point::Point::condition_excess`]: a . s - k on the stresses after the increment,
+    /// over |k| + |a|_1 S with S the largest stress of the point's kind). The checks of v are on
+    /// the scales of the increment's terms, and a near-mechanism makes those terms far larger
+    /// than the stresses: random model 353377 of `tests/stress.rs` (4 T3, a frictional
+    /// contact, loaded past collapse) ended an increment with multipliers 1e5 times the yield
+    /// strain, v at -8.8e-12 of its global scale and equilibrium at 5.8e-7, and a friction
+    /// condition exceeded by 14 % of its bound (excess 0.033 on this scale).
+    pub state_tolerance: f64,
 }
 
 impl Default for SolverSettings {
@@ -151,6 +167,7 @@ impl Default for SolverSettings {
             feasibility_tolerance: 1e-9,
             local_feasibility_tolerance: 1e-2,
             equilibrium_tolerance: 1e-6,
+            state_tolerance: STATE_TOLERANCE,
         }
     }
 }
@@ -207,7 +224,12 @@ pub struct StepRecord {
     /// fails the local check ([`SolverSettings::local_feasibility_tolerance`]) enters as
     /// tol v / (local tol L + 100 eps G), below -tol; >= -tol is feasible.
     pub feasibility: f64,
-    /// The LCP solved and every condition is feasible within the tolerance.
+    /// The worst condition excess of the state the increment ends in
+    /// ([`SolverSettings::state_tolerance`]); -inf for a model without conditions, NaN for a
+    /// state that is NaN somewhere, 0 when the LCP did not solve (not evaluated).
+    pub state_excess: f64,
+    /// The LCP solved, every condition is feasible within the tolerance, equilibrium holds and
+    /// the state's conditions hold within [`SolverSettings::state_tolerance`].
     pub certified: bool,
     /// Continuum points with a yield law whose out-of-plane stress s_z = nu (s_x + s_y) is not
     /// between their in-plane principal stresses after the increment: there the planes' in-plane
@@ -310,6 +332,9 @@ pub struct Analysis {
     predictor: Predictor,
     /// Per point: w B^T D B, made on first use by [`crate::newton`]'s tangents.
     pub(crate) elastic_stiffness: OnceLock<Vec<DMatrix<f64>>>,
+    /// The largest stress (inf-norm) of a continuum point and of a contact point that the
+    /// certified increments have ended in: the scale of [`SolverSettings::state_tolerance`].
+    stress_level: [f64; 2],
 }
 
 /// dl of the last increment of the LCP path (per condition) and that increment's load step:
@@ -381,6 +406,7 @@ impl Analysis {
             columns: ColumnCache::default(),
             predictor: Predictor::default(),
             elastic_stiffness: OnceLock::new(),
+            stress_level: [0.0; 2],
         })
     }
 
@@ -610,6 +636,7 @@ impl Analysis {
                 equilibrium: sol.equilibrium,
                 complementarity: sol.lcp.certificate.complementarity,
                 feasibility: 0.0,
+                state_excess: 0.0,
                 certified: false,
                 out_of_plane_outside: 0,
                 out_of_plane_checked: 0,
@@ -678,13 +705,22 @@ impl Analysis {
                 &mut included,
             );
             record.feasibility = if worst.is_finite() { worst } else { 0.0 };
-            record.certified = record.feasibility >= -settings.feasibility_tolerance
-                && record.equilibrium <= settings.equilibrium_tolerance;
             if violated && passes < settings.max_passes {
                 // Kept (its basis) only for a continuation of the next pass.
                 previous = (settings.continue_passes && settings.warm_start).then_some((incl, sol));
                 continue;
             }
+            let du = map.extend(&sol.du, &du_c);
+            let mut block_dl: Vec<Option<DVector<f64>>> =
+                vec![None; self.model.points.len() + self.model.exact.len()];
+            for b in &cs.blocks {
+                block_dl[b.owner] = Some(DVector::from_column_slice(&dl[b.start..b.start + b.len]));
+            }
+            let stress_level;
+            (record.state_excess, stress_level) = self.state_excess(&du, &block_dl);
+            record.certified = record.feasibility >= -settings.feasibility_tolerance
+                && record.equilibrium <= settings.equilibrium_tolerance
+                && record.state_excess <= settings.state_tolerance;
             if !record.certified {
                 if !(record.equilibrium <= settings.equilibrium_tolerance) {
                     // The LCP's certificate holds relative to |M| |z| (or to the terms of M z
@@ -699,12 +735,8 @@ impl Analysis {
                 return record;
             }
             // Update the state.
-            let du = map.extend(&sol.du, &du_c);
+            self.stress_level = stress_level;
             let npts = self.model.points.len();
-            let mut block_dl: Vec<Option<DVector<f64>>> = vec![None; npts + self.model.exact.len()];
-            for b in &cs.blocks {
-                block_dl[b.owner] = Some(DVector::from_column_slice(&dl[b.start..b.start + b.len]));
-            }
             for (a, &l) in self.active.iter_mut().zip(&dl) {
                 *a = l != 0.0;
             }
@@ -733,6 +765,42 @@ impl Analysis {
             self.history.push(record.clone());
             return record;
         }
+    }
+
+    /// The worst [`crate::point::Point::condition_excess`] of the state an increment (`du`, the
+    /// multipliers per emitter) would end in, k with its hardening (k + t dl), each point on
+    /// the largest stress of its kind (continuum, contact) the analysis has carried, this
+    /// increment's end included: an open contact's round-off force is no tension when the
+    /// contacts have carried a load. -inf without points with a law, NaN if any stress is.
+    /// Returns it with those largest stresses.
+    fn state_excess(&self, du: &[f64], block_dl: &[Option<DVector<f64>>]) -> (f64, [f64; 2]) {
+        let after: Vec<_> = self
+            .model
+            .points
+            .iter()
+            .zip(block_dl)
+            .filter_map(|(p, dl)| {
+                let law = p.law.as_ref()?;
+                let k = match dl {
+                    Some(dl) => &law.k + &law.t * dl,
+                    None => law.k.clone(),
+                };
+                Some((p, p.stress_after(du, dl.as_ref()), k))
+            })
+            .collect();
+        let kind = |p: &crate::point::Point| {
+            usize::from(matches!(p.origin, crate::point::Origin::Contact { .. }))
+        };
+        let mut scale = self.stress_level;
+        for (p, s, _) in &after {
+            let level = crate::point::worst(s.amax(), p.stress.amax());
+            scale[kind(p)] = crate::point::worst(scale[kind(p)], level);
+        }
+        let excess = after
+            .iter()
+            .filter_map(|(p, s, k)| p.condition_excess(s, k, scale[kind(p)]))
+            .fold(f64::NEG_INFINITY, crate::point::worst);
+        (excess, scale)
     }
 
     /// Forgets the last increment's multipliers, after the state moved by another path

@@ -294,21 +294,36 @@ fn random_hardening_models_yield_on_k_from_the_material() {
     }
 }
 
-/// Found by the property below: a near-rigid motion (one roller and one frictional contact)
-/// made max |du| so large against the strains that the global feasibility scale passed a state
-/// whose recovered stresses violated a yield plane by half the stress scale. The local check
-/// (`SolverSettings::local_feasibility_tolerance`) refuses it.
-#[test]
-fn random_model_261447_is_not_falsely_certified() {
-    let steps = random::run_case(261447).unwrap();
+/// Found by the property below. 261447: a near-rigid motion (one roller and one frictional
+/// contact) made max |du| so large against the strains that the global feasibility scale passed
+/// a state whose recovered stresses violated a yield plane by half the stress scale; the local
+/// check (`SolverSettings::local_feasibility_tolerance`) refuses it. 353377: 4 T3 loaded past
+/// collapse ended an increment with multipliers 1e5 times the yield strain, and both scales of
+/// v, made of those terms, passed a friction condition exceeded by 14 % of its bound; the
+/// state check (`SolverSettings::state_tolerance`) refuses it.
+#[rstest::rstest]
+#[case(261447)]
+#[case(353377)]
+fn random_model_is_not_falsely_certified(#[case] seed: u64) {
+    let steps = random::run_case(seed).unwrap();
     assert!(steps.iter().any(|c| !c.ok), "{steps:?}");
     for c in &steps {
         assert!(c.pass, "{c:?}");
     }
 }
 
+/// The gate runs the property on a fixed RNG seed, so that `make test` is reproducible;
+/// `PROPTEST_RNG_SEED=<u64>` runs it on another, `PROPTEST_RNG_SEED=random` on a fresh one (and
+/// `make stress` sweeps seeds 1-200).
+fn property_seed() -> proptest::test_runner::RngSeed {
+    match std::env::var_os("PROPTEST_RNG_SEED") {
+        Some(_) => ProptestConfig::default().rng_seed,
+        None => proptest::test_runner::RngSeed::Fixed(1),
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 12, rng_seed: property_seed(), ..ProptestConfig::default() })]
     #[test]
     fn random_model_property(seed in 1000u64..1_000_000) {
         // A model that cannot be built (no free dof, singular K) is an input error, not a step.

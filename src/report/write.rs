@@ -146,17 +146,28 @@ pub fn write_scene(
             .iter()
             .map(|r| r.feasibility)
             .fold(f64::INFINITY, f64::min);
+        let worst_state = h
+            .iter()
+            .filter(|r| r.status == crate::lcp::LcpStatus::Solved)
+            .map(|r| r.state_excess)
+            .fold(f64::NEG_INFINITY, crate::point::worst);
         let all_ok = h.iter().all(|r| r.ok());
         let _ = writeln!(
             md,
             "\nCertificate of the main run: {} increments, all {}; at most {} pivots per increment; \
-             worst equilibrium residual {:.0e}, worst complementarity {:.0e}, smallest scaled condition value {:.0e}.",
+             worst equilibrium residual {:.0e}, worst complementarity {:.0e}, smallest scaled condition value {:.0e}, \
+             largest condition excess of a state {}.",
             h.len(),
             if all_ok { "solved and certified" } else { "NOT all certified" },
             max_piv,
             worst_eq,
             worst_cp,
-            worst_fe
+            worst_fe,
+            if worst_state == f64::NEG_INFINITY {
+                "none (no conditions)".to_string()
+            } else {
+                format!("{worst_state:.0e} of the stress level (negative: slack)")
+            }
         );
         let bordered: usize = h.iter().map(|r| r.bordered_passes).sum();
         let passes: usize = h.iter().map(|r| r.passes).sum();
