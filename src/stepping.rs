@@ -42,8 +42,9 @@ pub const INTERIOR_PREDICTION_FROM: usize = 2000;
 
 /// [`SolverSettings::state_tolerance`]: 1e-5 of the stress level. Measured (worst state excess
 /// of a certified increment): 2.8e-6 on the footing's increment into collapse (validation mesh,
-/// v at -2.8e-10 of its global scale), 9.1e-8 in the stress sweeps (an increment of 17 on a
-/// 210-point model), 9.3e-14 on random models 1-200; random model 353377 hid 0.033. Far below the yield polygons' facet resolution
+/// v at -2.8e-10 of its global scale), 9.1e-8 in the stress sweeps (increment 17 of a
+/// 210-point model), 9.3e-14 on random models 1-200 and 2.2e-7 on 100,000 random models from
+/// seed 1000; random model 353377 hid 0.033. Far below the yield polygons' facet resolution
 /// (1 - cos(pi / 24) = 8.6e-3).
 pub const STATE_TOLERANCE: f64 = 1e-5;
 

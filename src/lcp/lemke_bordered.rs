@@ -608,9 +608,10 @@ impl State<'_> {
 /// 8 (24,143 dofs), in the increment into collapse, the path from the interior-point
 /// prediction ended after 1,437 pivots with min z = -1.8e-6 (-1.3e-7 of its scale, beyond the
 /// acceptance tolerance sqrt(eps)); from that basis Lemke was certified after 3 more pivots,
-/// and the increment took 9,806 pivots and 60 s in all instead of 16,228 and 128 s (the whole
-/// run 104 s instead of 196 s). No unit test reproduces such a basis; the answer is certified
-/// either way, and the run's time is the measure.
+/// and the increment took 9,806 pivots in all instead of 16,228 (a pair of runs at the same
+/// time: the increment 99 s against 156 s, the whole run 187 s against 242 s). No unit test
+/// reproduces such a basis; the answer is certified either way, and the run's time is the
+/// measure.
 pub fn solve_lemke_bordered(
     s: &Structure,
     q: &[f64],
