@@ -12,8 +12,9 @@
 //! w = (r - M shift) + M z.
 
 use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
+use crate::lcp::crossover;
 use crate::lcp::interior::{predict_active_set, MAX_ITERATIONS};
-use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, Structure};
+use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, FallbackReason, Structure};
 use crate::lcp::{
     restart_on_ray, solve_lemke_continued, solve_lemke_warm, Columns, LazyColumns, Lcp,
     LcpSolution, LcpStatus, LcpView, LemkeSettings, RayReport,
@@ -55,12 +56,17 @@ pub struct InteriorUse {
     /// Its iterations (one factorization of the bordered matrix each; 0: not run).
     pub iterations: usize,
     /// Lemke's answer is the one from the predicted set: the iteration converged, and from its
-    /// set Lemke ended in a certified solution (else Lemke started from the guess).
+    /// set (or from the crossover's vertex of it, [`InteriorUse::crossover`]) Lemke ended in a
+    /// certified solution (else Lemke started from the guess).
     pub used: bool,
     /// A bordered matrix of the iteration did not factor, or the iteration converged but its
-    /// set's M_ZZ did not factor or Lemke's path from it ended other than in a certified
-    /// solution: Lemke started (again) from the guess (its pivots from the set are counted).
+    /// set's M_ZZ did not factor and the crossover reached no vertex, or Lemke's path from the
+    /// set (or the vertex) ended other than in a certified solution: Lemke started (again) from
+    /// the guess (its pivots from the set are counted).
     pub dropped: bool,
+    /// The predicted set's M_ZZ did not factor and Lemke started from the vertex of the
+    /// crossover ([`crate::lcp::crossover`]).
+    pub crossover: bool,
 }
 
 /// A later screening pass runs the interior-point prediction again only when it added more
@@ -208,9 +214,11 @@ impl ColumnCache {
 /// On the bordered basis, an LCP of at least `strategy.interior_from` rows starts Lemke from
 /// the set that the interior-point iteration predicts ([`crate::lcp::interior`]) instead of
 /// `guess`: in the first pass, and in a later one that added more than [`INTERIOR_REPEAT`] of
-/// its rows; when the iteration does not converge Lemke starts from `guess`, and when the set's
-/// M_ZZ does not factor or Lemke's path from it ends other than in a certified solution, Lemke
-/// starts again from `guess` ([`ReducedSolution::interior`] records which).
+/// its rows; when the iteration does not converge Lemke starts from `guess`; when the set's
+/// M_ZZ does not factor Lemke starts from the vertex the crossover reaches from the last iterate
+/// ([`crate::lcp::crossover`]); and when there is no such vertex or Lemke's path ends other than
+/// in a certified solution, Lemke starts again from `guess` ([`ReducedSolution::interior`]
+/// records which).
 ///
 /// `keep_problem`: return the LCP with M in full in [`ReducedSolution::problem`].
 #[allow(clippy::too_many_arguments)]
@@ -313,24 +321,24 @@ pub fn solve_increment(
         && strategy.interior_from.is_some_and(|from| k >= from)
         && previous
             .is_none_or(|(pi, _)| k.saturating_sub(pi.len()) as f64 > INTERIOR_REPEAT * k as f64);
-    let start = if predict {
+    let (start, interior_z) = if predict {
         match predict_active_set(&structure, &qz, MAX_ITERATIONS) {
             Ok(info) => {
                 interior.iterations = info.iterations;
                 interior.used = info.converged;
                 if info.converged {
-                    info.active
+                    (info.active, info.z)
                 } else {
-                    guess.to_vec()
+                    (guess.to_vec(), Vec::new())
                 }
             }
             Err(_) => {
                 interior.dropped = true;
-                guess.to_vec()
+                (guess.to_vec(), Vec::new())
             }
         }
     } else {
-        guess.to_vec()
+        (guess.to_vec(), Vec::new())
     };
     let dense;
     let mut fallback = None;
@@ -344,7 +352,25 @@ pub fn solve_increment(
             crate::lcp::pdas::solve_pdas_lemke(&dense, settings, Some(guess), iterations).0
         }
         _ if bordered => {
-            let from_start = solve_lemke_bordered(&structure, &qz, settings, &start);
+            let from_start = match solve_lemke_bordered(&structure, &qz, settings, &start) {
+                // A predicted set whose M_ZZ does not factor: Lemke starts from the vertex the
+                // crossover reaches from the interior point, if it reaches one.
+                Err(f) if interior.used && matches!(f.reason, FallbackReason::Factor(_)) => {
+                    match crossover::vertex_of(&structure, &start, &interior_z) {
+                        Some(vertex) => {
+                            interior.crossover = true;
+                            solve_lemke_bordered(&structure, &qz, settings, &vertex).map_err(
+                                |mut g| {
+                                    g.pivots += f.pivots;
+                                    g
+                                },
+                            )
+                        }
+                        None => Err(f),
+                    }
+                }
+                other => other,
+            };
             // A predicted set whose M_ZZ does not factor, or whose path ends other than in a
             // certified solution: Lemke starts again from the guess, as without the
             // prediction, and the pivots spent are counted.
@@ -502,10 +528,11 @@ mod tests {
     /// entry: positive semidefinite and singular. With d = -9 and no load, w = -9 + 9 (z1 + z2):
     /// every z >= 0 with z1 + z2 = 1 solves it. The interior point ends at the centre of that
     /// set, z1 = z2 = 1/2, so both conditions are predicted active, and that set's M_ZZ is
-    /// singular (A_Z's second pivot is 10 - 10 * 10 / 10 = 0): the prediction is dropped and
-    /// Lemke, started again from the guess, ends at a vertex of the set, certified.
+    /// singular (A_Z's second pivot is 10 - 10 * 10 / 10 = 0). Its null space is (1, -1) /
+    /// sqrt 2, orthogonal to z: the crossover moves along it to a vertex, (1, 0) or (0, 1),
+    /// whose basis is feasible at once, and Lemke makes no pivot from it.
     #[test]
-    fn a_predicted_set_that_is_no_basis_is_dropped() {
+    fn a_predicted_set_that_is_no_basis_crosses_over_to_a_vertex() {
         let stiff = stiffness(1.0);
         let mut cs = Conditions::default();
         cs.push_block(
@@ -540,11 +567,15 @@ mod tests {
         );
         assert!(sol.bordered && sol.fallback.is_none());
         assert!(
-            sol.interior.iterations > 0 && sol.interior.dropped && !sol.interior.used,
+            sol.interior.iterations > 0
+                && sol.interior.crossover
+                && sol.interior.used
+                && !sol.interior.dropped,
             "{:?}",
             sol.interior
         );
         assert_eq!(sol.lcp.status, LcpStatus::Solved);
+        assert_eq!(sol.lcp.pivots, 0);
         assert!(
             sol.lcp.certificate.holds(1e-12),
             "{:?}",

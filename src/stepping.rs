@@ -95,8 +95,9 @@ pub struct SolverSettings {
     /// [`crate::lcp::interior::MAX_ITERATIONS`]; again in a later pass only after
     /// [`crate::reduction::INTERIOR_REPEAT`]); None: off, the warm start alone. Only a
     /// predictor: Lemke still solves and certifies every increment, from the predicted set when
-    /// the iteration converged, and again from the warm start when that set's M_ZZ does not
-    /// factor or the path from it ends other than in a certified solution.
+    /// the iteration converged (from the crossover's vertex of it when its M_ZZ does not factor,
+    /// [`crate::lcp::crossover`]), and again from the warm start when there is no such vertex
+    /// or the path ends other than in a certified solution.
     pub interior_prediction_from: Option<usize>,
     /// How many of a point's violated conditions enter the LCP per pass (the most violated ones;
     /// a polygon vertex needs two). The others are checked after the solve.
@@ -210,9 +211,13 @@ pub struct StepRecord {
     pub interior_iterations: usize,
     /// Passes whose prediction was dropped ([`crate::reduction::InteriorUse::dropped`]): a
     /// bordered matrix of the iteration did not factor, or its set's M_ZZ did not factor as
-    /// Lemke's basis, or Lemke's path from it ended other than in a certified solution; Lemke
-    /// started (again) from the warm start.
+    /// Lemke's basis and the crossover reached no vertex, or Lemke's path from the set (or the
+    /// vertex) ended other than in a certified solution; Lemke started (again) from the warm
+    /// start.
     pub interior_dropped: usize,
+    /// Passes whose predicted set did not factor and whose Lemke started from the vertex of
+    /// the crossover ([`crate::reduction::InteriorUse::crossover`]).
+    pub interior_crossovers: usize,
     /// Per pass whose bordered solve handed its LCP to the dense path: the pass, the pivots it
     /// had spent and why ([`crate::lcp::lemke_bordered::Fallback`]).
     pub fallbacks: Vec<String>,
@@ -561,6 +566,12 @@ impl Analysis {
             for (i, inc) in included.iter_mut().enumerate() {
                 *inc = self.active[i] || cs.shift[i] > 0.0;
             }
+            // Only violated conditions. Measured on footing level 8 (a throwaway driver; 14,134
+            // pivots, 9,806 of them in the increment into collapse): also those within 1e-3 (or
+            // 1e-2) of their bound, 15,777 (16,291) pivots, 11,657 (11,651) in that increment;
+            // also the cyclic neighbours of every active plane of a polygon (one or two on each
+            // side), fewer pivots on level 7 (3,853 and 3,881 against 4,957) but not on level 8
+            // (22,645 and 14,962), where the predicted sets of the collapse still did not factor.
             add_most_violated(&cs, &margin, settings.screen_per_block, 0.0, &mut included);
         }
         if !settings.cache_columns {
@@ -571,6 +582,7 @@ impl Analysis {
         let mut passes = 0;
         let mut bordered_passes = 0;
         let (mut interior_passes, mut interior_iterations, mut interior_dropped) = (0, 0, 0);
+        let mut interior_crossovers = 0;
         let mut fallbacks = Vec::new();
         let mut previous: Option<(Vec<usize>, crate::reduction::ReducedSolution)> = None;
         loop {
@@ -595,7 +607,13 @@ impl Analysis {
                     } else {
                         0
                     },
-                    interior_from: settings.interior_prediction_from,
+                    // A prediction dropped in an earlier pass of this increment (a mechanism
+                    // whose set was no basis, the crossover's vertex included) is not made
+                    // again: on footing level 8 that saved the 31 iterations of a third
+                    // prediction that was dropped too (the same pivots).
+                    interior_from: settings
+                        .interior_prediction_from
+                        .filter(|_| interior_dropped == 0),
                     restarts: settings.covering_restarts,
                     lazy_columns: settings.lazy_columns,
                     bordered_from: settings.bordered_basis_from,
@@ -614,6 +632,7 @@ impl Analysis {
             interior_passes += usize::from(sol.interior.used);
             interior_iterations += sol.interior.iterations;
             interior_dropped += usize::from(sol.interior.dropped);
+            interior_crossovers += usize::from(sol.interior.crossover);
             if let Some(f) = &sol.fallback {
                 fallbacks.push(format!("pass {passes}: {f}"));
             }
@@ -633,6 +652,7 @@ impl Analysis {
                 interior_passes,
                 interior_iterations,
                 interior_dropped,
+                interior_crossovers,
                 fallbacks: fallbacks.clone(),
                 equilibrium: sol.equilibrium,
                 complementarity: sol.lcp.certificate.complementarity,

@@ -48,7 +48,7 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
-use faer::{Mat, Par, Side};
+use faer::{Mat, MatRef, Par, Side};
 
 /// Why A_Z could not be formed or factored.
 #[derive(Debug, Clone, thiserror::Error)]
@@ -383,7 +383,7 @@ impl Bordered {
     #[cfg(test)]
     pub fn solve(&self, r: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let size = self.a.nrows();
-        let x = self.solve_full(self.on_conditions(r));
+        let x = self.solve_full(self.on_conditions(one_column(r)));
         let y = (0..self.n).map(|i| x[(i, 0)]).collect();
         let xz = (self.n..size).map(|i| x[(i, 0)]).collect();
         (xz, y)
@@ -401,17 +401,24 @@ impl Bordered {
     /// none for [`Bordered::new`]), from the factor alone: one full forward and backward solve,
     /// no refinement.
     pub fn solve_conditions(&self, r: &[f64]) -> Vec<f64> {
-        let x = self.solve_unrefined(self.on_conditions(r));
-        (self.n..self.a.nrows()).map(|i| x[(i, 0)]).collect()
+        self.solve_conditions_cols(one_column(r))
+            .col_as_slice(0)
+            .to_vec()
     }
 
-    /// The right-hand side [0; r] of A_Z: 0 on the dofs, r on the conditions.
-    fn on_conditions(&self, r: &[f64]) -> Mat<f64> {
-        Mat::from_fn(self.a.nrows(), 1, |i, _| {
+    /// [`Bordered::solve_conditions`] for the columns of `r` at once (one row per condition).
+    pub fn solve_conditions_cols(&self, r: MatRef<'_, f64>) -> Mat<f64> {
+        let x = self.solve_unrefined(self.on_conditions(r));
+        Mat::from_fn(r.nrows(), r.ncols(), |i, j| x[(self.n + i, j)])
+    }
+
+    /// The right-hand sides [0; r] of A_Z: 0 on the dofs, r on the conditions.
+    fn on_conditions(&self, r: MatRef<'_, f64>) -> Mat<f64> {
+        Mat::from_fn(self.a.nrows(), r.ncols(), |i, j| {
             if i < self.n {
                 0.0
             } else {
-                r[i - self.n]
+                r[(i - self.n, j)]
             }
         })
     }
@@ -430,6 +437,11 @@ impl Bordered {
             );
         rhs
     }
+}
+
+/// `r` as a matrix of one column.
+fn one_column(r: &[f64]) -> MatRef<'_, f64> {
+    MatRef::from_column_major_slice(r, r.len(), 1)
 }
 
 /// The supernodal part of a symbolic factor made with [`SupernodalThreshold::FORCE_SUPERNODAL`].

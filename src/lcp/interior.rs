@@ -19,6 +19,17 @@
 //! exactly, so r costs one product with M, at the start. The predicted set is
 //! { i : z_i U_ii > [`RATIO`] w_i }: U_ii (the condition's own stiffness, its scale) makes the
 //! rule invariant under a scaling of one condition.
+//!
+//! Where the prediction is no basis: in the footing's increment into collapse the multipliers
+//! are not unique (a mechanism) and the iteration ends inside their set. Measured on level 8
+//! (24,143 dofs; a throwaway driver, not kept), passes 2 and 3 of that increment (LCPs of
+//! 18,933 and 19,036 rows): the predicted sets (10,170 and 10,259 conditions; Lemke's solutions
+//! have 11,459 and 11,436 z > 0) fail the Cholesky of their bordered matrix at a pivot of K's
+//! part. faer's dynamic regularization (threshold and value 1e-14 to 1e-8 of the largest
+//! diagonal entry) did not make it factor; a shift of 1e-14 U_ii on the conditions' diagonal
+//! did, so M_ZZ is singular to rounding, not indefinite (M is positive semidefinite). Through
+//! that shifted factor the null space of M_ZZ has about 190 dimensions. Such a set goes to the
+//! crossover ([`super::crossover`]), which drops one condition per null direction.
 
 use super::bordered::{Bordered, BorderedError};
 use super::lemke_bordered::{Rows, Structure};
@@ -52,6 +63,9 @@ pub struct InteriorInfo {
     pub converged: bool,
     /// The predicted active set (one flag per LCP row).
     pub active: Vec<bool>,
+    /// The last iterate's multipliers (one per LCP row), for the crossover
+    /// ([`super::crossover`]).
+    pub z: Vec<f64>,
 }
 
 /// Runs at most `max_iterations` interior-point iterations on the LCP of `s` with vector `q`
@@ -67,6 +81,7 @@ pub fn predict_active_set(
             iterations: 0,
             converged: true,
             active: Vec::new(),
+            z: Vec::new(),
         });
     }
     let mut row_of = vec![usize::MAX; s.cs.len()];
@@ -139,6 +154,7 @@ pub fn predict_active_set(
         iterations,
         converged,
         active: (0..m).map(|i| z[i] * scale[i] > RATIO * w[i]).collect(),
+        z,
     })
 }
 

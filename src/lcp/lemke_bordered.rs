@@ -705,7 +705,12 @@ fn lemke_path(
         }
         return done(&st, 0);
     }
-    // d = B 1: 1 on the basic w's rows, minus the sum of the basic z's columns.
+    // d = B 1: 1 on the basic w's rows, minus the sum of the basic z's columns. A covering
+    // vector on the infeasible rows only (B^-1 d = 1 where b < 0, 0 elsewhere, so that z0
+    // leaves the feasible basic values alone) was measured worse on the footing (a throwaway
+    // driver): level 7 5,669 pivots against 4,957 (the increment into collapse 2,608 against
+    // 2,118), and on level 8 the fourth pass of step 14 had not ended after three minutes (308
+    // pivots with B 1).
     let in_g: Vec<f64> = guess.iter().map(|&a| f64::from(u8::from(a))).collect();
     st.d = if g.is_empty() {
         vec![0.0; m]

@@ -6,6 +6,7 @@
 
 pub mod bordered;
 pub mod certificate;
+pub mod crossover;
 pub mod interior;
 pub mod lemke;
 pub mod lemke_bordered;

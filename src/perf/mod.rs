@@ -576,7 +576,7 @@ fn write_all(
 
     // Screening on the finest level fast completed, per increment.
     let mut sc = String::from(
-        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,bordered_passes,interior_passes,interior_iterations,interior_dropped,fallbacks,active,pivots,feasibility,tolerance,certified\n",
+        "scene,level,step,conditions,in_lcp,formed_columns,screened_out,passes,bordered_passes,interior_passes,interior_iterations,interior_dropped,interior_crossovers,fallbacks,active,pivots,feasibility,tolerance,certified\n",
     );
     // `fast` runs the default settings.
     let tol = crate::stepping::SolverSettings::default().feasibility_tolerance;
@@ -590,7 +590,7 @@ fn write_all(
             for h in &r.result.history {
                 let _ = writeln!(
                     sc,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                     st.id(),
                     r.level,
                     h.step,
@@ -603,6 +603,7 @@ fn write_all(
                     h.interior_passes,
                     h.interior_iterations,
                     h.interior_dropped,
+                    h.interior_crossovers,
                     h.fallbacks.len(),
                     h.active,
                     h.pivots,
@@ -724,7 +725,10 @@ fn write_all(
            bordered by all the LCP's conditions with w / z added to U's diagonal, at most \
            {interior_max} iterations; the set {{z_i U_ii > {ratio} w_i}}; `lcp::interior`), in \
            the first pass and in a later one that added more than {repeat} of its rows, and from \
-           the warm start when the iteration did not converge or the set's M_ZZ does not factor: \
+           the warm start when the iteration did not converge; where the set's M_ZZ does not \
+           factor (singular: a mechanism) Lemke starts from the vertex that a crossover reaches \
+           from the last iterate, dropping one condition per direction of the null space of \
+           M_ZZ + {shift} diag U (`lcp::crossover`), and from the warm start if that fails: \
            `pivots` counts Lemke's pivots, and the iterations are in `screening.csv`). Below that \
            (and in `paper`) Lemke stores only the \
            columns of B^-1 that are not unit vectors (those of the basic z's and z0), so a pivot \
@@ -794,6 +798,7 @@ fn write_all(
         interior_max = crate::lcp::interior::MAX_ITERATIONS,
         ratio = crate::lcp::interior::RATIO,
         repeat = crate::reduction::INTERIOR_REPEAT,
+        shift = crate::lcp::crossover::SHIFT,
         ntol = newton.tolerance,
         nmax = newton.max_iterations,
         ncuts = newton.cuts,
@@ -1032,7 +1037,7 @@ fn write_all(
             st.id()
         );
     }
-    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `predicted` those of them whose Lemke started from the interior-point prediction, `IPM iterations` that prediction's iterations (one sparse Cholesky of the bordered matrix each, over all the passes that ran it; `interior_dropped` in the CSV counts the predictions that were dropped, a bordered matrix of the iteration or the predicted set's M_ZZ not factoring or Lemke's path from the set ending other than in a certified solution, after which Lemke started (again) from the warm start), `fallbacks` the passes handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
+    let _ = writeln!(md, "\nScreening per increment on the finest level `fast` completed (`screening.csv`); a condition screened out of the LCP is checked after the solve: `feasibility` is the smallest v / scale over ALL conditions, screened ones included, and the increment is certified only if it is >= -tol = -{tol:e}. `on the bordered basis` counts the passes whose Lemke started on the sparse bordered basis, `predicted` those of them whose Lemke started from the interior-point prediction, `IPM iterations` that prediction's iterations (one sparse Cholesky of the bordered matrix each, over all the passes that ran it; `interior_dropped` in the CSV counts the predictions that were dropped, a bordered matrix of the iteration or the predicted set's M_ZZ not factoring or Lemke's path from the set ending other than in a certified solution, after which Lemke started (again) from the warm start), `crossovers` those of them whose predicted set's M_ZZ did not factor and whose Lemke started from the vertex that the crossover reached from the interior point (`lcp::crossover`), `fallbacks` the passes handed to the dense path (listed under the table with their reasons). `active` counts the conditions with z > 0: for a yield plane a plastic multiplier, for a no-tension contact an opening (an open contact element), so Hertz's count falls as the contact widens:\n");
     for r in &screen_rows {
         let _ = writeln!(
             md,
@@ -1041,11 +1046,11 @@ fn write_all(
             r.level,
             r.result.dofs
         );
-        let _ = writeln!(md, "| step | conditions | in LCP | columns of M formed | screened out | passes | on the bordered basis | predicted | IPM iterations | fallbacks | active | pivots | feasibility | certified |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| step | conditions | in LCP | columns of M formed | screened out | passes | on the bordered basis | predicted | IPM iterations | crossovers | fallbacks | active | pivots | feasibility | certified |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
         for h in &r.result.history {
             let _ = writeln!(
                 md,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.3e} | {} |",
                 h.step,
                 h.conditions,
                 h.in_lcp,
@@ -1055,6 +1060,7 @@ fn write_all(
                 h.bordered_passes,
                 h.interior_passes,
                 h.interior_iterations,
+                h.interior_crossovers,
                 h.fallbacks.len(),
                 h.active,
                 h.pivots,
@@ -1183,27 +1189,35 @@ fn fast_collapse(rows: &[Row]) -> String {
     format!(
         "On its finest completed level ({} dofs) `fast` made {} pivots and {} interior-point \
          iterations, and {} of its {} passes on the bordered basis were answered from the \
-         predicted set ({} predictions dropped); step {} alone made {} of the pivots \
-         ({:.0} %), with {} of its {} passes answered from the prediction and {} predictions \
-         dropped.{}",
+         predicted set ({} of them through the crossover; {} predictions dropped); step {} \
+         alone made {} of the pivots ({:.0} %), with {} of its {} passes answered from the \
+         prediction ({} through the crossover) and {} predictions dropped.{}",
         r.result.dofs,
         sum(|x| x.pivots),
         sum(|x| x.interior_iterations),
         sum(|x| x.interior_passes),
         sum(|x| x.bordered_passes),
+        sum(|x| x.interior_crossovers),
         sum(|x| x.interior_dropped),
         top.step,
         top.pivots,
         100.0 * top.pivots as f64 / sum(|x| x.pivots).max(1) as f64,
         top.interior_passes,
         top.passes,
+        top.interior_crossovers,
         top.interior_dropped,
-        if top.interior_dropped > 0 {
+        if top.interior_dropped + top.interior_crossovers > 0 {
             " There the plastic flow is a mechanism whose multipliers are not unique (the \
-             increment into collapse): the interior point ends inside their set, which is then \
-             no basis (its M_ZZ is singular, or near enough that the path from it does not end \
-             in a certified solution), and Lemke walks again from the last increment's set as \
-             it does without the prediction."
+             increment into collapse): the interior point ends inside their set, whose M_ZZ is \
+             then singular, or nearly. A singular one does not factor: the crossover \
+             (`lcp::crossover`) moves z along each direction of its null space until a \
+             condition's z reaches zero, drops that condition, and Lemke starts from the vertex \
+             so reached (where that fails, the prediction is dropped and Lemke walks from the \
+             pass's guess: the last increment's set in the first pass, the previous pass's \
+             solution in a later one). A nearly singular one factors, but its basic solution is \
+             far from feasible, and the path from it can end on a basis whose certificate \
+             fails, from which Lemke starts once more \
+             (`lcp::lemke_bordered::solve_lemke_bordered`)."
         } else {
             ""
         }
