@@ -353,8 +353,10 @@ pub fn solve_increment(
         }
         _ if bordered => {
             let from_start = match solve_lemke_bordered(&structure, &qz, settings, &start) {
-                // A predicted set whose M_ZZ does not factor: Lemke starts from the vertex the
-                // crossover reaches from the interior point, if it reaches one.
+                // A path from the predicted set that stops on a factor that fails (the set's
+                // own M_ZZ, or a refactor's along the path: the same near dependence): Lemke
+                // starts from the vertex the crossover reaches from the interior point, if it
+                // reaches one.
                 Err(f) if interior.used && matches!(f.reason, FallbackReason::Factor(_)) => {
                     match crossover::vertex_of(&structure, &start, &interior_z) {
                         Some(vertex) => {

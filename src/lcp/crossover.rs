@@ -3,10 +3,11 @@
 //! mechanism), its predicted set Z holds dependent conditions, M_ZZ is singular and the set is
 //! no basis for Lemke. For M positive semidefinite, M_ZZ v = 0 gives M v = 0 (v^T M v = 0), so
 //! moving z along such a v changes no w: z + t v solves the LCP as z does while it stays
-//! nonnegative (z is the last iterate, whose set is the predicted one). The crossover takes the null space of M_ZZ and, one null direction at a time,
-//! moves z until a component reaches zero and drops that condition from Z, as the crossover of
-//! an interior-point LP solver does. After as many drops as the null space has dimensions, the
-//! rest of Z is independent: a basis, from which Lemke starts ([`super::lemke_bordered`]).
+//! nonnegative (z is the last iterate, whose set is the predicted one). The crossover takes the
+//! null space of M_ZZ and, one null direction at a time, moves z until a component reaches zero
+//! and drops that condition from Z, as the crossover of an interior-point LP solver does. After
+//! as many drops as the null space has dimensions, the rest of Z is independent: a basis, from
+//! which Lemke starts ([`super::lemke_bordered`]).
 //!
 //! The null space comes from inverse iteration: M_ZZ + [`SHIFT`] diag(U_ZZ) is positive
 //! definite and factors ([`Bordered::factor`]); two solves of a random right-hand side amplify a
@@ -19,12 +20,12 @@
 //!
 //! Measured on footing level 8 (24,143 dofs), the increment into collapse, whose predicted
 //! sets of passes 2 and 3 (10,170 and 10,259 conditions, LCPs of 18,933 and 19,036 rows) do not
-//! factor (a throwaway driver; the two runs of each row at the same time). With a shift of
+//! factor (a throwaway driver). With a shift of
 //! 1e-14 the singular values of 400 normalized vectors fall from 1.7e-1 (the 181st) to 8.3e-10
 //! (the 201st): the null space proper has about 190 dimensions. Per shift: the directions found
 //! in passes 2 and 3, the basic values of the vertex's basis that are negative and the most
 //! negative over |q|_inf (pass 2), and the increment's pivots (9,806 without the crossover,
-//! where both predictions are dropped):
+//! where both predictions are dropped; - not recorded):
 //!
 //! | shift | directions | negative basic values | most negative | pivots |
 //! |---|---|---|---|---|
@@ -37,7 +38,8 @@
 //! With the null space proper alone the vertex's basis is so ill-conditioned that Lemke's path
 //! from it is longer than from the guess; dropping the nearly null directions too gives a
 //! basis whose basic solution is near a feasible one, until the directions dropped are no
-//! longer nearly null (1e-6).
+//! longer nearly null (1e-6). With 1e-8, the binaries before and after run at the same time
+//! took 91 s against 65 s for that increment and 157 s against 124 s for the whole run.
 
 use super::bordered::Bordered;
 use super::lemke_bordered::Structure;
@@ -136,18 +138,23 @@ fn walk_to_vertex(z: &mut [f64], mut null: Vec<Vec<f64>>) -> Vec<bool> {
         if c.iter().all(|&x| x == 0.0) {
             d.clone_from(&null[0]);
         }
-        let scale = d.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let leaving = (0..n)
-            .filter(|&i| kept[i] && d[i] < -1e-12 * scale)
-            .min_by(|&i, &j| (z[i] / -d[i]).total_cmp(&(z[j] / -d[j])));
-        let Some(i) = leaving.or_else(|| {
-            // Every kept component grows along d: go the other way.
-            d.iter_mut().for_each(|x| *x = -*x);
+        // The first kept component to reach zero along d.
+        let first_zero = |d: &[f64]| {
+            let scale = d.iter().fold(0.0f64, |a, x| a.max(x.abs()));
             (0..n)
                 .filter(|&i| kept[i] && d[i] < -1e-12 * scale)
                 .min_by(|&i, &j| (z[i] / -d[i]).total_cmp(&(z[j] / -d[j])))
-        }) else {
-            break;
+        };
+        let i = match first_zero(&d) {
+            Some(i) => i,
+            None => {
+                // Every kept component grows along d: go the other way.
+                d.iter_mut().for_each(|x| *x = -*x);
+                match first_zero(&d) {
+                    Some(i) => i,
+                    None => break,
+                }
+            }
         };
         let t = z[i] / -d[i];
         for (zk, dk) in z.iter_mut().zip(&d) {
