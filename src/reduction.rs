@@ -361,11 +361,9 @@ pub fn solve_increment(
                     match crossover::vertex_of(&structure, &start, &interior_z) {
                         Some(vertex) => {
                             interior.crossover = true;
-                            solve_lemke_bordered(&structure, &qz, settings, &vertex).map_err(
-                                |mut g| {
-                                    g.pivots += f.pivots;
-                                    g
-                                },
+                            after(
+                                f.pivots,
+                                solve_lemke_bordered(&structure, &qz, settings, &vertex),
                             )
                         }
                         None => Err(f),
@@ -380,16 +378,10 @@ pub fn solve_increment(
                 Err(f) if interior.used => {
                     interior.used = false;
                     interior.dropped = true;
-                    match solve_lemke_bordered(&structure, &qz, settings, guess) {
-                        Ok(mut sol) => {
-                            sol.pivots += f.pivots;
-                            Ok(sol)
-                        }
-                        Err(mut g) => {
-                            g.pivots += f.pivots;
-                            Err(g)
-                        }
-                    }
+                    after(
+                        f.pivots,
+                        solve_lemke_bordered(&structure, &qz, settings, guess),
+                    )
                 }
                 other => other,
             };
@@ -439,6 +431,20 @@ pub fn solve_increment(
         fallback,
         interior,
         equilibrium,
+    }
+}
+
+/// A bordered solve made after `spent` pivots of an earlier one, with those counted.
+fn after(spent: usize, solved: Result<LcpSolution, Fallback>) -> Result<LcpSolution, Fallback> {
+    match solved {
+        Ok(mut sol) => {
+            sol.pivots += spent;
+            Ok(sol)
+        }
+        Err(mut f) => {
+            f.pivots += spent;
+            Err(f)
+        }
     }
 }
 
