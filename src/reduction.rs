@@ -12,6 +12,7 @@
 //! w = (r - M shift) + M z.
 
 use crate::assembly::{dot_free, Conditions, SparseVec, Stiffness};
+use crate::lcp::bordered::BorderedError;
 use crate::lcp::crossover;
 use crate::lcp::interior::{predict_active_set, MAX_ITERATIONS};
 use crate::lcp::lemke_bordered::{solve_lemke_bordered, Fallback, FallbackReason, Structure};
@@ -353,18 +354,21 @@ pub fn solve_increment(
         }
         _ if bordered => {
             let from_start = match solve_lemke_bordered(&structure, &qz, settings, &start) {
-                // A path from the predicted set that stops on a factor that fails (the set's
-                // own M_ZZ, or a refactor's along the path: the same near dependence): Lemke
-                // starts from the vertex the crossover reaches from the interior point, if it
-                // reaches one.
-                Err(f) if interior.used && matches!(f.reason, FallbackReason::Factor(_)) => {
+                // A predicted set whose M_ZZ does not factor (before any pivot): Lemke starts
+                // from the vertex the crossover reaches from the interior point, if it reaches
+                // one.
+                Err(f)
+                    if interior.used
+                        && f.pivots == 0
+                        && matches!(
+                            f.reason,
+                            FallbackReason::Factor(BorderedError::NotPositiveDefinite(_))
+                        ) =>
+                {
                     match crossover::vertex_of(&structure, &start, &interior_z) {
                         Some(vertex) => {
                             interior.crossover = true;
-                            after(
-                                f.pivots,
-                                solve_lemke_bordered(&structure, &qz, settings, &vertex),
-                            )
+                            solve_lemke_bordered(&structure, &qz, settings, &vertex)
                         }
                         None => Err(f),
                     }
@@ -378,10 +382,16 @@ pub fn solve_increment(
                 Err(f) if interior.used => {
                     interior.used = false;
                     interior.dropped = true;
-                    after(
-                        f.pivots,
-                        solve_lemke_bordered(&structure, &qz, settings, guess),
-                    )
+                    match solve_lemke_bordered(&structure, &qz, settings, guess) {
+                        Ok(mut sol) => {
+                            sol.pivots += f.pivots;
+                            Ok(sol)
+                        }
+                        Err(mut g) => {
+                            g.pivots += f.pivots;
+                            Err(g)
+                        }
+                    }
                 }
                 other => other,
             };
@@ -431,20 +441,6 @@ pub fn solve_increment(
         fallback,
         interior,
         equilibrium,
-    }
-}
-
-/// A bordered solve made after `spent` pivots of an earlier one, with those counted.
-fn after(spent: usize, solved: Result<LcpSolution, Fallback>) -> Result<LcpSolution, Fallback> {
-    match solved {
-        Ok(mut sol) => {
-            sol.pivots += spent;
-            Ok(sol)
-        }
-        Err(mut f) => {
-            f.pivots += spent;
-            Err(f)
-        }
     }
 }
 

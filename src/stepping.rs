@@ -609,8 +609,9 @@ impl Analysis {
                     },
                     // A prediction dropped in an earlier pass of this increment (a mechanism
                     // whose set was no basis, the crossover's vertex included) is not made
-                    // again: on footing level 8 that saved the 31 iterations of a third
-                    // prediction that was dropped too (the same pivots).
+                    // again: on footing level 8, before the crossover made both of the
+                    // collapse's failed predictions bases, that saved the 31 iterations of a
+                    // third prediction that was dropped too (the same pivots).
                     interior_from: settings
                         .interior_prediction_from
                         .filter(|_| interior_dropped == 0),

@@ -728,7 +728,7 @@ fn write_all(
            the warm start when the iteration did not converge; where the set's M_ZZ does not \
            factor (singular: a mechanism) Lemke starts from the vertex that a crossover reaches \
            from the last iterate, dropping one condition per direction of the null space of \
-           M_ZZ + {shift} diag U (`lcp::crossover`), and from the warm start if that fails: \
+           M_ZZ + {shift:e} diag U (`lcp::crossover`), and from the warm start if that fails: \
            `pivots` counts Lemke's pivots, and the iterations are in `screening.csv`). Below that \
            (and in `paper`) Lemke stores only the \
            columns of B^-1 that are not unit vectors (those of the basic z's and z0), so a pivot \
