@@ -73,6 +73,8 @@ pub struct InteriorUse {
 /// A later screening pass runs the interior-point prediction again only when it added more
 /// than this fraction of its rows. Measured on footing level 7 (11,846 dofs; a throwaway
 /// driver): 0.005 took 30.7 s, 0.02 32.8 s, every pass 43.4 s, the first pass only 40.4 s.
+/// With the interior point's [`crate::lcp::interior::REDUCTION`] at 1e-14, on level 8 (two
+/// runs at the same time): 0.005 89.5 s (4,287 pivots), every pass 109 s (2,989 pivots).
 pub const INTERIOR_REPEAT: f64 = 0.005;
 
 /// How the LCP of a reduced solve is solved.

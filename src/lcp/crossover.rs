@@ -18,7 +18,8 @@
 //! SHIFT / sqrt(INDEPENDENT) = 1000 SHIFT (in units of U): the null space and the nearly null
 //! one, along which moving z changes w by little; Lemke's path from the vertex corrects that.
 //!
-//! Measured on footing level 8 (24,143 dofs), the increment into collapse, whose predicted
+//! Measured with the interior point's [`super::interior::REDUCTION`] at 1e-10, which it was
+//! then, on footing level 8 (24,143 dofs), the increment into collapse, whose predicted
 //! sets of passes 2 and 3 (10,170 and 10,259 conditions, LCPs of 18,933 and 19,036 rows) do not
 //! factor (a throwaway driver). With a shift of
 //! 1e-14 the singular values of 400 normalized vectors fall from 1.7e-1 (the 181st) to 8.3e-10
@@ -40,6 +41,9 @@
 //! basis whose basic solution is near a feasible one, until the directions dropped are no
 //! longer nearly null (1e-6). With 1e-8, the binaries before and after run at the same time
 //! took 91 s against 65 s for that increment and 157 s against 124 s for the whole run.
+//! With the iteration run to 1e-14, those predicted sets factor and the crossover no longer
+//! acts in the work-precision study: it stays for the set that still does not (a mechanism
+//! whose iterate is not close enough to the central path's end).
 
 use super::bordered::Bordered;
 use super::lemke_bordered::Structure;

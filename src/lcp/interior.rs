@@ -21,7 +21,8 @@
 //! rule invariant under a scaling of one condition.
 //!
 //! Where the prediction is no basis: in the footing's increment into collapse the multipliers
-//! are not unique (a mechanism) and the iteration ends inside their set. Measured on level 8
+//! are not unique (a mechanism) and the iteration ends inside their set. Measured on level 8,
+//! with a [`REDUCTION`] of 1e-10 (since 1e-14 these sets factor)
 //! (24,143 dofs; a throwaway driver, not kept), passes 2 and 3 of that increment (LCPs of
 //! 18,933 and 19,036 rows): the predicted sets (10,170 and 10,259 conditions; Lemke's solutions
 //! have 11,459 and 11,436 z > 0) fail the Cholesky of their bordered matrix at a pivot of K's
@@ -35,8 +36,20 @@ use super::bordered::{Bordered, BorderedError};
 use super::lemke_bordered::{Rows, Structure};
 
 /// The iteration stops when the mean complementarity z . w / m and the residual |r|_inf have
-/// both fallen by this factor from their starting values.
-pub const REDUCTION: f64 = 1e-10;
+/// both fallen by this factor from their starting values. Near rounding on purpose: the
+/// further the iterate is along the central path, the more clearly the ratio z_i U_ii / w_i
+/// separates the active conditions ([`RATIO`]), most of all at the collapse, where the
+/// multipliers are not unique. Measured on footing level 8 (24,143 dofs; a throwaway driver,
+/// pivots deterministic) with 1e-10 / 1e-12 / 1e-13 / 1e-14: the increment into collapse made
+/// 6,090 / 1,945 / 1,239 / 902 pivots, the one before it 997 / 584 / 554 / 541, every
+/// iteration converged (at most 36 iterations), and from 1e-12 on no predicted set needed the
+/// crossover ([`super::crossover`]); with 1e-14 the whole run made 4,287 pivots instead of
+/// 10,418 and took 89.5 s (at the same time as another level-8 run) where 1e-10 took 143 s
+/// alone on the same day (1e-8 made more pivots than 1e-10 from the fourth predicted increment
+/// on: 758 against 203 in the 12th). On level 7 (11,846 dofs) the run made 3,286 pivots
+/// instead of 4,957 in about the same time (35.4 s against 33.9 s, the two at the same time):
+/// there the saved pivots cost about as much as the extra iterations.
+pub const REDUCTION: f64 = 1e-14;
 
 /// A condition is predicted active when z_i U_ii > RATIO w_i. At the end of the central path a
 /// strictly complementary pair has z_i U_ii / w_i of order 1 / mu, a degenerate one (z_i = w_i
@@ -48,7 +61,7 @@ pub const REDUCTION: f64 = 1e-10;
 pub const RATIO: f64 = 100.0;
 
 /// Most iterations of one prediction (the footing's LCPs up to 35,000 rows converged in 15 to
-/// 29).
+/// 29 with a [`REDUCTION`] of 1e-10; level 8's, up to 19,761 rows, in at most 36 with 1e-14).
 pub const MAX_ITERATIONS: usize = 50;
 
 /// Fraction of the step to the boundary of z, w > 0 that is taken.

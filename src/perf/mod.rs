@@ -723,7 +723,8 @@ fn write_all(
            from the set that a primal-dual interior-point iteration predicts (Mehrotra's \
            predictor-corrector on the same LCP, each iteration one sparse Cholesky of K \
            bordered by all the LCP's conditions with w / z added to U's diagonal, at most \
-           {interior_max} iterations; the set {{z_i U_ii > {ratio} w_i}}; `lcp::interior`), in \
+           {interior_max} iterations, until z . w / m and |w - M z - q| have both fallen by \
+           {reduction:e}; the set {{z_i U_ii > {ratio} w_i}}; `lcp::interior`), in \
            the first pass and in a later one that added more than {repeat} of its rows, and from \
            the warm start when the iteration did not converge; where the set's M_ZZ does not \
            factor (singular: a mechanism) Lemke starts from the vertex that a crossover reaches \
@@ -796,6 +797,7 @@ fn write_all(
         refactor = crate::lcp::lemke_bordered::REFACTOR_CHANGES,
         interior = crate::stepping::INTERIOR_PREDICTION_FROM,
         interior_max = crate::lcp::interior::MAX_ITERATIONS,
+        reduction = crate::lcp::interior::REDUCTION,
         ratio = crate::lcp::interior::RATIO,
         repeat = crate::reduction::INTERIOR_REPEAT,
         shift = crate::lcp::crossover::SHIFT,
