@@ -47,7 +47,8 @@ use faer::sparse::linalg::cholesky::{
     SymmetricOrdering,
 };
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::utils::{permute_self_adjoint_scratch, permute_self_adjoint_to_unsorted};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Mat, MatRef, Par, Side};
 
 /// Why A_Z could not be formed or factored.
@@ -240,19 +241,6 @@ impl Bordered {
             }
             col_ptr.push(rows.len());
         }
-        // Each condition's diagonal entry of A_Z among the values, and U's part of it.
-        let diagonal_at: Vec<usize> = (0..z.len())
-            .map(|a| {
-                let (lo, hi) = (col_ptr[n + a], col_ptr[n + a + 1]);
-                lo + rows[lo..hi]
-                    .iter()
-                    .position(|&r| r == n + a)
-                    .expect("every condition has its diagonal entry in U")
-            })
-            .collect();
-        let u_diagonal: Vec<f64> = (0..z.len())
-            .map(|a| vals[diagonal_at[a]] - diagonal.get(a).unwrap_or(&0.0))
-            .collect();
         let a = SparseColMat::new(
             SymbolicSparseColMat::new_checked(size, size, col_ptr, None, rows),
             vals,
@@ -263,16 +251,39 @@ impl Bordered {
         for (i, &f) in fwd.iter().enumerate() {
             inv[f] = i;
         }
+        // A_Z in the elimination order, once: the symbolic factor is made on its upper triangle
+        // and every numeric one (an interior-point iteration, a refactor of Lemke's basis) reads
+        // its lower triangle as it is, where a factor with the ordering inside would permute A_Z
+        // again each time (measured 5.6 % of footing level 8's run). The same matrix reaches the
+        // numeric factorization either way, so the factors are the same to the last bit.
+        let perm = PermRef::new_checked(&fwd, &inv, size);
+        let upper = permuted(a.as_ref(), perm, Side::Upper).map_err(oom)?;
         let symbolic = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Custom(PermRef::new_checked(&fwd, &inv, size)),
+            upper.symbolic(),
+            Side::Upper,
+            SymmetricOrdering::Identity,
             CholeskySymbolicParams {
                 supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
                 ..Default::default()
             },
         )
         .map_err(|e| oom(format!("{e:?}")))?;
+        drop(upper);
+        let a = permuted(a.as_ref(), perm, Side::Lower).map_err(oom)?;
+        // Each condition's diagonal entry of A_Z among the permuted values, and U's part of it.
+        let diagonal_at: Vec<usize> = (0..z.len())
+            .map(|at| {
+                let c = inv[n + at];
+                let (lo, hi) = (a.col_ptr()[c], a.col_ptr()[c + 1]);
+                lo + a.row_idx()[lo..hi]
+                    .iter()
+                    .position(|&r| r == c)
+                    .expect("every condition has its diagonal entry in U")
+            })
+            .collect();
+        let u_diagonal: Vec<f64> = (0..z.len())
+            .map(|at| a.val()[diagonal_at[at]] - diagonal.get(at).unwrap_or(&0.0))
+            .collect();
         let (supernode_of, parent) = elimination_tree(supernodal(&symbolic));
         let mut values = Vec::new();
         values
@@ -393,7 +404,7 @@ impl Bordered {
     #[cfg(test)]
     fn solve_full(&self, rhs: Mat<f64>) -> Mat<f64> {
         let x = self.solve_unrefined(rhs.clone());
-        let res = self.solve_unrefined(&rhs - &self.a * &x);
+        let res = self.solve_unrefined(&rhs - self.product(&x));
         x + res
     }
 
@@ -424,19 +435,83 @@ impl Bordered {
     }
 
     /// A_Z^-1 rhs from the factor alone, by faer's full solve.
-    fn solve_unrefined(&self, mut rhs: Mat<f64>) -> Mat<f64> {
+    fn solve_unrefined(&self, rhs: Mat<f64>) -> Mat<f64> {
         let scratch = self
             .symbolic
             .solve_in_place_scratch::<f64>(rhs.ncols(), Par::Seq);
+        let mut x = self.to_elimination_order(&rhs);
         faer::sparse::linalg::cholesky::LltRef::new(&self.symbolic, &self.values)
             .solve_in_place_with_conj(
                 faer::Conj::No,
-                rhs.as_mut(),
+                x.as_mut(),
                 Par::Seq,
                 MemStack::new(&mut MemBuffer::new(scratch)),
             );
-        rhs
+        Mat::from_fn(rhs.nrows(), rhs.ncols(), |i, j| x[(self.inv[i], j)])
     }
+
+    /// The rows of `v` (by row of A_Z) moved to their places in the elimination order.
+    fn to_elimination_order(&self, v: &Mat<f64>) -> Mat<f64> {
+        let mut x = Mat::zeros(v.nrows(), v.ncols());
+        for (i, &at) in self.inv.iter().enumerate() {
+            for j in 0..v.ncols() {
+                x[(at, j)] = v[(i, j)];
+            }
+        }
+        x
+    }
+
+    /// A_Z x from its stored lower triangle (in the elimination order). (the tests' refinement.)
+    #[cfg(test)]
+    fn product(&self, x: &Mat<f64>) -> Mat<f64> {
+        let xp = self.to_elimination_order(x);
+        let mut yp = Mat::zeros(x.nrows(), x.ncols());
+        let (cp, ri, v) = (self.a.col_ptr(), self.a.row_idx(), self.a.val());
+        for c in 0..self.a.ncols() {
+            for (&r, &a) in ri[cp[c]..cp[c + 1]].iter().zip(&v[cp[c]..cp[c + 1]]) {
+                for j in 0..x.ncols() {
+                    yp[(r, j)] += a * xp[(c, j)];
+                    if r != c {
+                        yp[(c, j)] += a * xp[(r, j)];
+                    }
+                }
+            }
+        }
+        Mat::from_fn(x.nrows(), x.ncols(), |i, j| yp[(self.inv[i], j)])
+    }
+}
+
+/// P A P^T of the symmetric `a` (both triangles stored) in the order `perm`, one triangle of it
+/// (rows unsorted within a column), as faer's factorization would permute it.
+fn permuted(
+    a: SparseColMatRef<'_, usize, f64>,
+    perm: PermRef<'_, usize>,
+    side: Side,
+) -> Result<SparseColMat<usize, f64>, String> {
+    let size = a.nrows();
+    let nnz = a.compute_nnz();
+    let mut col_ptr = vec![0usize; size + 1];
+    let mut rows = vec![0usize; nnz];
+    let mut vals = vec![0.0f64; nnz];
+    let mut mem = MemBuffer::try_new(permute_self_adjoint_scratch::<usize>(size))
+        .map_err(|e| format!("{e:?}"))?;
+    permute_self_adjoint_to_unsorted(
+        &mut vals,
+        &mut col_ptr,
+        &mut rows,
+        a,
+        perm,
+        Side::Lower,
+        side,
+        MemStack::new(&mut mem),
+    );
+    let len = col_ptr[size];
+    rows.truncate(len);
+    vals.truncate(len);
+    Ok(SparseColMat::new(
+        SymbolicSparseColMat::new_unsorted_checked(size, size, col_ptr, None, rows),
+        vals,
+    ))
 }
 
 /// `r` as a matrix of one column.
