@@ -83,6 +83,15 @@ pub struct InteriorInfo {
 
 /// Runs at most `max_iterations` interior-point iterations on the LCP of `s` with vector `q`
 /// (from z = tau / U_ii, w = tau, tau = |q|_inf), Err if a bordered matrix cannot be factored.
+///
+/// Every prediction starts cold. Measured and not kept (a throwaway driver): a later pass's
+/// prediction started from the last one's first iterate with z . w / m below f mu0 on the rows
+/// it had (an added row at that mean, z_i U_ii = w_i). On footing level 7 the increments'
+/// iterations summed to 454 / 438 / 425 / 448 / 496 (f = 1e-1 / 1e-2 / 1e-3 / 1e-4 / 1e-5)
+/// against 500 cold, with the same pivots within 21; 1e-7 and 1e-10 made far more of both. On
+/// level 8 with 1e-3: 609 iterations against 696 and 4,289 pivots against 4,287, but no faster:
+/// 89.0 s against 85.9 s at the same time, and on level 7, alternating, 27.9 and 24.5 s against
+/// 26.1 and 23.7 s.
 pub fn predict_active_set(
     s: &Structure,
     q: &[f64],
