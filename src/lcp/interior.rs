@@ -21,9 +21,9 @@
 //! rule invariant under a scaling of one condition.
 //!
 //! Where the prediction is no basis: in the footing's increment into collapse the multipliers
-//! are not unique (a mechanism) and the iteration ends inside their set. Measured on level 8,
-//! with a [`REDUCTION`] of 1e-10 (since 1e-14 these sets factor)
-//! (24,143 dofs; a throwaway driver, not kept), passes 2 and 3 of that increment (LCPs of
+//! are not unique (a mechanism) and the iteration ends inside their set. Measured on level 8
+//! (24,143 dofs; a throwaway driver, not kept) with a [`REDUCTION`] of 1e-10 (run to 1e-14,
+//! these sets factor), passes 2 and 3 of that increment (LCPs of
 //! 18,933 and 19,036 rows): the predicted sets (10,170 and 10,259 conditions; Lemke's solutions
 //! have 11,459 and 11,436 z > 0) fail the Cholesky of their bordered matrix at a pivot of K's
 //! part. faer's dynamic regularization (threshold and value 1e-14 to 1e-8 of the largest
@@ -42,7 +42,7 @@ use super::lemke_bordered::{Rows, Structure};
 /// multipliers are not unique. Measured on footing level 8 (24,143 dofs; a throwaway driver,
 /// pivots deterministic) with 1e-10 / 1e-12 / 1e-13 / 1e-14: the increment into collapse made
 /// 6,090 / 1,945 / 1,239 / 902 pivots, the one before it 997 / 584 / 554 / 541, every
-/// iteration converged (at most 36 iterations), and from 1e-12 on no predicted set needed the
+/// prediction converged (in at most 36 iterations), and from 1e-12 on no predicted set needed the
 /// crossover ([`super::crossover`]); with 1e-14 the whole run made 4,287 pivots instead of
 /// 10,418 and took 89.5 s (at the same time as another level-8 run) where 1e-10 took 143 s
 /// alone on the same day (1e-8 made more pivots than 1e-10 from the fourth predicted increment

@@ -1165,7 +1165,8 @@ fn slope_target(limits: &[(Study, Fit, f64)], variants: &[(Study, Variant, Fit)]
          path's own changes do (`path_events.csv`): such paths keep a variant above the limit. \
          `fast`'s interior-point prediction replaces most of them by a few dozen sparse \
          factorizations of the bordered matrix per increment, whose cost does not scale with \
-         the active set times a solve, except where its set is no basis (at collapse, above); \
+         the active set times a solve, except where its set is no basis or far from one (at \
+         collapse, above); \
          `newton` factors a sparse tangent per iteration instead{newton}.",
         limit.describe("all levels")
     )
