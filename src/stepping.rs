@@ -38,6 +38,11 @@ pub const BORDERED_BASIS_FROM: usize = 500;
 /// against 519 s (18,227 pivots against 73,450, 14,247 of them in the increment into collapse,
 /// where the predicted sets did not factor), these two with every violated plane of a point
 /// screened in per pass (`screen_per_block` = 24, measured the same on level 7: 29.3 s).
+/// Again with the interior point's [`crate::lcp::interior::REDUCTION`] at 1e-14, from 500 and
+/// from 1,000 rows run at the same time: level 7 25.3 s (1,427 pivots) and 27.6 s (2,228),
+/// level 8 87.5 s (2,342) and 79.4 s (2,807), where from 2,000 level 7 took 27.3 and 27.8 s
+/// (3,286 pivots) and level 8 87.0 s (4,287) in other pairs: fewer pivots, no time gain beyond
+/// the machine's noise, so 2,000 stays.
 pub const INTERIOR_PREDICTION_FROM: usize = 2000;
 
 /// [`SolverSettings::state_tolerance`]: 1e-5 of the stress level. Measured (worst state excess
@@ -571,7 +576,8 @@ impl Analysis {
             // 1e-2) of their bound, 15,777 (16,291) pivots, 11,657 (11,651) in that increment;
             // also the cyclic neighbours of every active plane of a polygon (one or two on each
             // side), fewer pivots on level 7 (3,853 and 3,881 against 4,957) but not on level 8
-            // (22,645 and 14,962), where the predicted sets of the collapse still did not factor.
+            // (22,645 and 14,962), where the predicted sets of the collapse still did not factor
+            // (all with the interior point stopped at a reduction of 1e-10).
             add_most_violated(&cs, &margin, settings.screen_per_block, 0.0, &mut included);
         }
         if !settings.cache_columns {

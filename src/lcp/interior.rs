@@ -55,7 +55,8 @@ pub const REDUCTION: f64 = 1e-14;
 /// strictly complementary pair has z_i U_ii / w_i of order 1 / mu, a degenerate one (z_i = w_i
 /// = 0 at the solution) of order 1: leaving those out keeps their w basic at 0, which is
 /// feasible, and keeps M_ZZ of the predicted set from holding dependent planes. Measured on
-/// footing level 7 (11,846 dofs; a throwaway driver, the two runs at the same time): with 1
+/// footing level 7 (11,846 dofs; a throwaway driver, the two runs at the same time, with a
+/// [`REDUCTION`] of 1e-10): with 1
 /// instead of 100, four predicted sets did not factor (none with 100) and Lemke made 8,378
 /// pivots against 3,114, in 45.5 s against 28.5 s.
 pub const RATIO: f64 = 100.0;
